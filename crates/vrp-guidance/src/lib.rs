@@ -1,0 +1,37 @@
+//! # vrp-guidance
+//!
+//! Virtual-reference-point (VRP) kinematic guidance and control of underactuated marine vehicles,
+//! after Mallipeddi, Menghini, Simani & Castaldi, "Kinematic guidance using virtual reference point for
+//! underactuated marine vehicles with sideslip compensation", *Control Engineering Practice* (2026),
+//! doi:10.1016/j.conengprac.2026.106769. Equation numbers in the docs are the paper's.
+//!
+//! Conventions: NED frame, SNAME notation (Fossen 2021), SI units, angles in radians (degrees only in
+//! scenario-file fields ending in `_deg`). The crate is I/O-free: no files, plots or terminal.
+//!
+//! Module map (dependencies point down the list):
+//! - [`math`]: angle wrap, rotation, RK4, saturation, seeded RNG
+//! - [`model`]: plant (truth) and nominal (controller) models, vehicle presets
+//! - [`env`]: currents
+//! - [`path`]: reference paths
+//! - [`vrp`]: VRP errors and their derivatives
+//! - [`observer`], [`guidance`], [`control`]: the three controller parts
+//! - [`sim`]: the closed-loop engine and recorders
+//! - [`scenario`]: serialisable run descriptions, presets, builders
+
+#![deny(missing_docs)]
+#![warn(clippy::all)]
+
+pub mod control;
+pub mod env;
+pub mod error;
+pub mod guidance;
+pub mod math;
+pub mod model;
+pub mod observer;
+pub mod path;
+#[cfg(feature = "serde")]
+pub mod scenario;
+pub mod sim;
+pub mod vrp;
+
+pub use error::ConfigError;

@@ -1,0 +1,661 @@
+//! Scenario descriptions: every parameter of a run in one serialisable struct (the TOML file's
+//! schema), defaults for every field, validation with field-level errors, the paper's presets, and
+//! the builders that turn a scenario into a [`Simulation`].
+//!
+//! Angles in scenario files are in degrees where the field name ends in `_deg`; they are converted
+//! to radians once, here. Unknown fields are rejected.
+
+use crate::control::{InnerLoop, PiGains, PiInnerLoop};
+use crate::env::{Current, GaussMarkovCurrent};
+use crate::guidance::{Guidance, InputBox, LyapunovGains, LyapunovLaw, Reference};
+use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
+use crate::observer::SideslipObserver;
+use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
+use crate::sim::{Rates, Simulation, SimulationParts};
+use crate::ConfigError;
+use serde::{Deserialize, Serialize};
+
+/// A whole run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Run name (used for the output folder). Default `"custom"`.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Simulated duration (s), in (0, 10⁷]. Default 370 (paper §6.1).
+    pub duration: f64,
+    /// Seed for every random element (Gauss–Markov current, Monte Carlo). Default 0.
+    pub seed: u64,
+    /// The vehicle.
+    pub vehicle: VehicleConfig,
+    /// Initial conditions.
+    pub initial: InitialConfig,
+    /// The reference path.
+    pub path: PathConfig,
+    /// `U_d`, `E_x`.
+    pub reference: Reference,
+    /// The current.
+    pub current: CurrentConfig,
+    /// Step sizes.
+    pub rates: Rates,
+    /// Admissible guidance outputs.
+    pub input_box: InputBox,
+    /// The guidance law and its parameters.
+    pub guidance: GuidanceConfig,
+    /// The inner loop and its parameters.
+    pub inner_loop: InnerLoopConfig,
+    /// The sideslip observer.
+    pub observer: ObserverConfig,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            name: "custom".into(),
+            description: String::new(),
+            duration: 370.0,
+            seed: 0,
+            vehicle: VehicleConfig::default(),
+            initial: InitialConfig::default(),
+            path: PathConfig::default(),
+            reference: Reference::default(),
+            current: CurrentConfig::default(),
+            rates: Rates::default(),
+            input_box: InputBox::default(),
+            guidance: GuidanceConfig::default(),
+            inner_loop: InnerLoopConfig::default(),
+            observer: ObserverConfig::default(),
+        }
+    }
+}
+
+/// Vehicle choice and perturbation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleConfig {
+    /// Preset name: `blucy` (default) or `otter`.
+    pub preset: String,
+    /// Fractional change of every inertia term of the *plant* (not the controllers' model), in
+    /// [−0.9, 10]. Default 0.
+    pub mass_perturbation: f64,
+    /// Fractional change of every damping term of the plant, in [−0.9, 10]. Default 0.
+    pub damping_perturbation: f64,
+    /// Damping of the controllers' nominal model. Default `linearised-at-reference`.
+    pub nominal_damping: NominalDamping,
+}
+
+impl Default for VehicleConfig {
+    fn default() -> Self {
+        Self {
+            preset: "blucy".into(),
+            mass_perturbation: 0.0,
+            damping_perturbation: 0.0,
+            nominal_damping: NominalDamping::default(),
+        }
+    }
+}
+
+/// Initial pose and ground-referenced velocity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialConfig {
+    /// North (m). Default 20 (paper §6.1).
+    pub x: f64,
+    /// East (m). Default 0.
+    pub y: f64,
+    /// Heading (deg). Default 0.
+    pub psi_deg: f64,
+    /// Surge speed over ground (m/s). Default 0.
+    pub u: f64,
+    /// Sway speed over ground (m/s). Default 0.
+    pub v: f64,
+    /// Yaw rate (rad/s). Default 0.
+    pub r: f64,
+}
+
+impl Default for InitialConfig {
+    fn default() -> Self {
+        Self {
+            x: 20.0,
+            y: 0.0,
+            psi_deg: 0.0,
+            u: 0.0,
+            v: 0.0,
+            r: 0.0,
+        }
+    }
+}
+
+/// The reference path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PathConfig {
+    /// Circle, Eqs. (76)–(77).
+    Circle {
+        /// Centre `[x, y]` (m). Default origin.
+        #[serde(default)]
+        center: [f64; 2],
+        /// Radius (m) > 0. Default 30.
+        #[serde(default = "default_radius")]
+        radius: f64,
+        /// Initial path parameter ζ(0) (rad). Default 0.
+        #[serde(default)]
+        zeta0: f64,
+    },
+    /// Straight line; ζ is arc length.
+    Line {
+        /// A point on the line (m).
+        #[serde(default)]
+        start: [f64; 2],
+        /// Direction (deg from North).
+        #[serde(default)]
+        course_deg: f64,
+        /// ζ(0) (m).
+        #[serde(default)]
+        zeta0: f64,
+    },
+    /// C² natural cubic spline through waypoints; ζ is the knot index.
+    Spline {
+        /// Waypoints `[[x, y], ...]` (m), ≥ 2.
+        waypoints: Vec<[f64; 2]>,
+        /// ζ(0).
+        #[serde(default)]
+        zeta0: f64,
+    },
+    /// Lemniscate of Gerono.
+    Lemniscate {
+        /// Centre (m).
+        #[serde(default)]
+        center: [f64; 2],
+        /// Half-length (m) > 0.
+        a: f64,
+        /// Width factor (m) > 0.
+        b: f64,
+        /// ζ(0).
+        #[serde(default)]
+        zeta0: f64,
+    },
+}
+
+fn default_radius() -> f64 {
+    30.0
+}
+
+impl Default for PathConfig {
+    fn default() -> Self {
+        PathConfig::Circle {
+            center: [0.0, 0.0],
+            radius: 30.0,
+            zeta0: 0.0,
+        }
+    }
+}
+
+impl PathConfig {
+    /// Build the path and ζ(0).
+    pub fn build(&self) -> Result<(Box<dyn Path>, f64), ConfigError> {
+        Ok(match self {
+            PathConfig::Circle {
+                center,
+                radius,
+                zeta0,
+            } => (Box::new(Circle::new(*center, *radius)?), *zeta0),
+            PathConfig::Line {
+                start,
+                course_deg,
+                zeta0,
+            } => {
+                ConfigError::require_finite("path.course_deg", *course_deg)?;
+                ConfigError::require_finite("path.start", start[0])?;
+                ConfigError::require_finite("path.start", start[1])?;
+                (
+                    Box::new(StraightLine {
+                        start: *start,
+                        course: course_deg.to_radians(),
+                    }),
+                    *zeta0,
+                )
+            }
+            PathConfig::Spline { waypoints, zeta0 } => {
+                (Box::new(WaypointSpline::new(waypoints)?), *zeta0)
+            }
+            PathConfig::Lemniscate {
+                center,
+                a,
+                b,
+                zeta0,
+            } => {
+                ConfigError::require_positive("path.a", *a)?;
+                ConfigError::require_positive("path.b", *b)?;
+                ConfigError::require_finite("path.center", center[0])?;
+                ConfigError::require_finite("path.center", center[1])?;
+                (
+                    Box::new(Lemniscate {
+                        center: *center,
+                        a: *a,
+                        b: *b,
+                    }),
+                    *zeta0,
+                )
+            }
+        })
+    }
+}
+
+/// The current (Fossen convention: direction the water flows toward, from North).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum CurrentConfig {
+    /// No current.
+    None,
+    /// Constant.
+    Constant {
+        /// Speed (m/s) in [0, 10].
+        speed: f64,
+        /// Direction (deg).
+        direction_deg: f64,
+    },
+    /// Sinusoidal direction, Eq. (78).
+    Sinusoidal {
+        /// Speed (m/s).
+        speed: f64,
+        /// Amplitude A (deg). Default 105.
+        #[serde(default = "default_amplitude")]
+        amplitude_deg: f64,
+        /// ω (rad/s). Default 0.1.
+        #[serde(default = "default_omega")]
+        omega: f64,
+        /// θ_bias (deg). Default −75.
+        #[serde(default = "default_bias")]
+        bias_deg: f64,
+    },
+    /// First-order Gauss–Markov speed and direction.
+    GaussMarkov {
+        /// Mean speed (m/s).
+        speed: f64,
+        /// Mean direction (deg).
+        direction_deg: f64,
+        /// μ of the speed (1/s). Default 0.01.
+        #[serde(default = "default_mu")]
+        mu_speed: f64,
+        /// μ of the direction (1/s). Default 0.01.
+        #[serde(default = "default_mu")]
+        mu_direction: f64,
+        /// Speed noise (m/s/√s). Default 0.005.
+        #[serde(default = "default_sigma_speed")]
+        sigma_speed: f64,
+        /// Direction noise (deg/√s). Default 1.
+        #[serde(default = "default_sigma_dir")]
+        sigma_direction_deg: f64,
+        /// Speed cap (m/s). Default 2 × mean (at least the mean).
+        #[serde(default)]
+        speed_max: Option<f64>,
+    },
+}
+
+fn default_amplitude() -> f64 {
+    105.0
+}
+fn default_omega() -> f64 {
+    0.1
+}
+fn default_bias() -> f64 {
+    -75.0
+}
+fn default_mu() -> f64 {
+    0.01
+}
+fn default_sigma_speed() -> f64 {
+    0.005
+}
+fn default_sigma_dir() -> f64 {
+    1.0
+}
+
+impl Default for CurrentConfig {
+    fn default() -> Self {
+        CurrentConfig::None
+    }
+}
+
+impl CurrentConfig {
+    /// Build the current model (seeded with `seed` where stochastic).
+    pub fn build(&self, seed: u64) -> Result<Current, ConfigError> {
+        let c = match self {
+            CurrentConfig::None => Current::Constant {
+                speed: 0.0,
+                direction: 0.0,
+            },
+            CurrentConfig::Constant {
+                speed,
+                direction_deg,
+            } => Current::Constant {
+                speed: *speed,
+                direction: direction_deg.to_radians(),
+            },
+            CurrentConfig::Sinusoidal {
+                speed,
+                amplitude_deg,
+                omega,
+                bias_deg,
+            } => Current::SinusoidalDirection {
+                speed: *speed,
+                amplitude: amplitude_deg.to_radians(),
+                omega: *omega,
+                bias: bias_deg.to_radians(),
+            },
+            CurrentConfig::GaussMarkov {
+                speed,
+                direction_deg,
+                mu_speed,
+                mu_direction,
+                sigma_speed,
+                sigma_direction_deg,
+                speed_max,
+            } => Current::GaussMarkov(GaussMarkovCurrent::new(
+                *speed,
+                direction_deg.to_radians(),
+                *mu_speed,
+                *mu_direction,
+                *sigma_speed,
+                sigma_direction_deg.to_radians(),
+                speed_max.unwrap_or(2.0 * speed),
+                seed,
+            )),
+        };
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The same current with its speed replaced (for the robustness sweep).
+    pub fn with_speed(&self, v: f64) -> Self {
+        let mut c = self.clone();
+        match &mut c {
+            CurrentConfig::None => {
+                c = CurrentConfig::Constant {
+                    speed: v,
+                    direction_deg: 0.0,
+                };
+            }
+            CurrentConfig::Constant { speed, .. }
+            | CurrentConfig::Sinusoidal { speed, .. }
+            | CurrentConfig::GaussMarkov { speed, .. } => *speed = v,
+        }
+        c
+    }
+}
+
+/// Guidance law choice and the parameters of every law (only the chosen law's are used).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuidanceConfig {
+    /// Law name; see [`GUIDANCE_LAWS`]. Default `lyapunov`.
+    pub law: String,
+    /// Gains of the auxiliary law (43), also used as the LNMPC's CLF reference and fallback.
+    pub lyapunov: LyapunovGains,
+}
+
+impl Default for GuidanceConfig {
+    fn default() -> Self {
+        Self {
+            law: "lyapunov".into(),
+            lyapunov: LyapunovGains::default(),
+        }
+    }
+}
+
+/// Inner-loop choice and parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InnerLoopConfig {
+    /// Loop name; see [`INNER_LOOPS`]. Default `pi`.
+    pub kind: String,
+    /// PI gains.
+    pub pi: PiGains,
+}
+
+impl Default for InnerLoopConfig {
+    fn default() -> Self {
+        Self {
+            kind: "pi".into(),
+            pi: PiGains::default(),
+        }
+    }
+}
+
+/// Sideslip observer choice and parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObserverConfig {
+    /// Observer name; see [`OBSERVERS`]. Default `none`.
+    pub kind: String,
+}
+
+impl Default for ObserverConfig {
+    fn default() -> Self {
+        Self {
+            kind: "none".into(),
+        }
+    }
+}
+
+/// Guidance laws by the names scenario files and `--guidance` take, with a one-line description.
+pub const GUIDANCE_LAWS: &[(&str, &str)] = &[(
+    "lyapunov",
+    "auxiliary Lyapunov law, paper Eq. (43), clipped into the input box",
+)];
+
+/// Inner loops by name.
+pub const INNER_LOOPS: &[(&str, &str)] = &[(
+    "pi",
+    "model-based PI speed / yaw-rate loop on the nominal model",
+)];
+
+/// Sideslip observers by name.
+pub const OBSERVERS: &[(&str, &str)] = &[("none", "no observer: beta_hat = 0")];
+
+/// Built-in scenario presets by name, with a description.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("paper-constant-current", "paper Sect. 6.1 (i): circle R = 30 m, constant current 0.3 m/s toward 30 deg, 370 s"),
+    ("paper-varying-current", "paper Sect. 6.1 (ii): circle R = 30 m, 0.3 m/s, direction 105 sin(0.1 t) - 75 deg (Eq. 78), 370 s"),
+];
+
+fn known(list: &[(&str, &str)]) -> String {
+    list.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
+    ConfigError::UnknownName {
+        field: field.into(),
+        name: name.into(),
+        known: known(list),
+    }
+}
+
+impl Scenario {
+    /// A built-in preset by name.
+    pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        let base = Scenario {
+            duration: 370.0,
+            ..Scenario::default()
+        };
+        match name {
+            "paper-constant-current" => Ok(Scenario {
+                name: name.into(),
+                description: PRESETS[0].1.into(),
+                current: CurrentConfig::Constant {
+                    speed: 0.3,
+                    direction_deg: 30.0,
+                },
+                ..base
+            }),
+            "paper-varying-current" => Ok(Scenario {
+                name: name.into(),
+                description: PRESETS[1].1.into(),
+                current: CurrentConfig::Sinusoidal {
+                    speed: 0.3,
+                    amplitude_deg: 105.0,
+                    omega: 0.1,
+                    bias_deg: -75.0,
+                },
+                ..base
+            }),
+            _ => Err(unknown("preset", name, PRESETS)),
+        }
+    }
+
+    /// The vehicle parameters of the plant (preset with the perturbation applied).
+    pub fn plant_params(&self) -> Result<VehicleParams, ConfigError> {
+        let base = VehicleParams::preset(&self.vehicle.preset).ok_or_else(|| {
+            ConfigError::UnknownName {
+                field: "vehicle.preset".into(),
+                name: self.vehicle.preset.clone(),
+                known: VehicleParams::PRESETS.join(", "),
+            }
+        })?;
+        ConfigError::require_in_range(
+            "vehicle.mass_perturbation",
+            self.vehicle.mass_perturbation,
+            -0.9,
+            10.0,
+        )?;
+        ConfigError::require_in_range(
+            "vehicle.damping_perturbation",
+            self.vehicle.damping_perturbation,
+            -0.9,
+            10.0,
+        )?;
+        Ok(base.perturbed(
+            self.vehicle.mass_perturbation,
+            self.vehicle.damping_perturbation,
+        ))
+    }
+
+    /// The controllers' nominal model (from the *unperturbed* preset: the controllers do not know the
+    /// perturbation).
+    pub fn nominal_model(&self) -> Result<NominalModel, ConfigError> {
+        let base = VehicleParams::preset(&self.vehicle.preset).ok_or_else(|| {
+            ConfigError::UnknownName {
+                field: "vehicle.preset".into(),
+                name: self.vehicle.preset.clone(),
+                known: VehicleParams::PRESETS.join(", "),
+            }
+        })?;
+        let r_ref = match &self.path {
+            PathConfig::Circle { radius, .. } => self.reference.ud / radius,
+            _ => 0.0,
+        };
+        Ok(NominalModel::from_params(
+            &base,
+            self.vehicle.nominal_damping,
+            self.reference.ud,
+            r_ref,
+        ))
+    }
+
+    /// Check every field; the first problem found is returned, naming its field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(self.duration > 0.0 && self.duration <= 1e7) {
+            return Err(ConfigError::OutOfRange {
+                field: "duration".into(),
+                value: self.duration,
+                allowed: "(0, 1e7] s".into(),
+            });
+        }
+        self.plant_params()?.validate()?;
+        let i = &self.initial;
+        for (f, v) in [
+            ("initial.x", i.x),
+            ("initial.y", i.y),
+            ("initial.psi_deg", i.psi_deg),
+        ] {
+            ConfigError::require_finite(f, v)?;
+        }
+        for (f, v) in [("initial.u", i.u), ("initial.v", i.v), ("initial.r", i.r)] {
+            ConfigError::require_in_range(f, v, -20.0, 20.0)?;
+        }
+        self.path.build()?;
+        self.reference.validate()?;
+        self.current.build(self.seed)?;
+        let (_, _) = self.rates.validate()?;
+        if self.duration < self.rates.guidance_dt {
+            return Err(ConfigError::Invalid {
+                field: "duration".into(),
+                message: format!(
+                    "{} s is shorter than one guidance step ({} s)",
+                    self.duration, self.rates.guidance_dt
+                ),
+            });
+        }
+        self.input_box.validate()?;
+        self.build_guidance()?;
+        self.build_inner_loop()?;
+        self.build_observer()?;
+        Ok(())
+    }
+
+    /// The guidance law named in `guidance.law`.
+    pub fn build_guidance(&self) -> Result<Box<dyn Guidance>, ConfigError> {
+        let g = &self.guidance;
+        match g.law.as_str() {
+            "lyapunov" => {
+                g.lyapunov.validate("guidance.lyapunov")?;
+                Ok(Box::new(LyapunovLaw { gains: g.lyapunov }))
+            }
+            other => Err(unknown("guidance.law", other, GUIDANCE_LAWS)),
+        }
+    }
+
+    /// The inner loop named in `inner_loop.kind`.
+    pub fn build_inner_loop(&self) -> Result<Box<dyn InnerLoop>, ConfigError> {
+        let model = self.nominal_model()?;
+        match self.inner_loop.kind.as_str() {
+            "pi" => {
+                self.inner_loop.pi.validate()?;
+                Ok(Box::new(PiInnerLoop::new(self.inner_loop.pi, model)))
+            }
+            other => Err(unknown("inner_loop.kind", other, INNER_LOOPS)),
+        }
+    }
+
+    /// The observer named in `observer.kind`.
+    pub fn build_observer(&self) -> Result<Option<Box<dyn SideslipObserver>>, ConfigError> {
+        match self.observer.kind.as_str() {
+            "none" => Ok(None),
+            other => Err(unknown("observer.kind", other, OBSERVERS)),
+        }
+    }
+
+    /// Validate and assemble the closed loop.
+    pub fn build(&self) -> Result<Simulation, ConfigError> {
+        self.validate()?;
+        let plant = Plant::new(self.plant_params()?)?;
+        let current = self.current.build(self.seed)?;
+        let (path, zeta0) = self.path.build()?;
+        let psi0 = self.initial.psi_deg.to_radians();
+        // Initial velocity is given over ground; the plant integrates velocity relative to the water.
+        let c0 = crate::math::ned_to_body(psi0, current.sample(0.0).ned.velocity);
+        let initial = PlantState {
+            eta: [self.initial.x, self.initial.y, crate::math::ssa(psi0)],
+            nu_r: [
+                self.initial.u - c0[0],
+                self.initial.v - c0[1],
+                self.initial.r,
+            ],
+        };
+        Simulation::new(SimulationParts {
+            plant,
+            current,
+            path,
+            guidance: self.build_guidance()?,
+            inner: self.build_inner_loop()?,
+            observer: self.build_observer()?,
+            reference: self.reference,
+            input_box: self.input_box,
+            rates: self.rates,
+            initial,
+            initial_zeta: zeta0,
+        })
+    }
+}

@@ -1,0 +1,543 @@
+//! The closed-loop simulation engine: a multi-rate `step()` loop with pluggable recorders.
+//!
+//! One plant step (period `plant_dt`) does, in order:
+//! 1. at each guidance instant (every `guidance_dt`): measure; update the sideslip observer; compute the
+//!    VRP errors with β̂ (Eq. 11, 21); call the guidance law for `(u_r, r_r)`;
+//! 2. at each inner-loop instant (every `inner_dt`): call the inner loop for `τ`, saturate it to the
+//!    actuator limits;
+//! 3. record a [`Sample`] at every `record_every`-th guidance instant;
+//! 4. integrate the plant and the path parameter ζ (Eq. 8) together by RK4 over `plant_dt`, the
+//!    current evaluated at each stage time; advance a stochastic current; wrap ψ and keep ζ reduced
+//!    modulo a closed path's period so long runs lose no precision;
+//! 5. stop with [`SimError::NonFinite`] if any state is not finite.
+//!
+//! A run is a pure function of its inputs (and the current's seed): deterministic.
+
+use crate::control::{InnerLoop, InnerLoopContext};
+use crate::env::{Current, CurrentSample};
+use crate::guidance::{
+    Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, InputBox, Reference,
+};
+use crate::math::{rk4, ssa};
+use crate::model::{Plant, PlantState, Tau};
+use crate::observer::{ObserverContext, ObserverReport, SideslipObserver};
+use crate::path::Path;
+use crate::vrp::{crab_angle, vrp_errors, VrpErrors};
+use crate::ConfigError;
+use thiserror::Error;
+
+/// Step sizes and duration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct Rates {
+    /// Plant integration step (s). Default 0.01.
+    pub plant_dt: f64,
+    /// Inner-loop period (s), a whole multiple of `plant_dt`. Default 0.01.
+    pub inner_dt: f64,
+    /// Guidance period δ (s), a whole multiple of `inner_dt`. Default 0.1 (paper §6.1).
+    pub guidance_dt: f64,
+    /// Record every this many guidance steps (≥ 1). Default 1.
+    pub record_every: u32,
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Self {
+            plant_dt: 0.01,
+            inner_dt: 0.01,
+            guidance_dt: 0.1,
+            record_every: 1,
+        }
+    }
+}
+
+fn ratio(field: &str, big: f64, small: f64) -> Result<u64, ConfigError> {
+    let k = (big / small).round();
+    if k < 1.0 || ((k * small - big).abs() > 1e-9 * big.max(1.0)) {
+        return Err(ConfigError::Invalid {
+            field: field.into(),
+            message: format!("{big} s is not a whole multiple (≥ 1) of {small} s"),
+        });
+    }
+    Ok(k as u64)
+}
+
+impl Rates {
+    /// Positive steps that divide each other; returns (plant steps per inner step, inner steps per guidance step).
+    pub fn validate(&self) -> Result<(u64, u64), ConfigError> {
+        ConfigError::require_in_range("rates.plant_dt", self.plant_dt, 1e-5, 1.0)?;
+        ConfigError::require_in_range("rates.inner_dt", self.inner_dt, 1e-5, 10.0)?;
+        ConfigError::require_in_range("rates.guidance_dt", self.guidance_dt, 1e-5, 10.0)?;
+        if self.record_every == 0 {
+            return Err(ConfigError::OutOfRange {
+                field: "rates.record_every".into(),
+                value: 0.0,
+                allowed: ">= 1".into(),
+            });
+        }
+        Ok((
+            ratio("rates.inner_dt", self.inner_dt, self.plant_dt)?,
+            ratio("rates.guidance_dt", self.guidance_dt, self.inner_dt)?,
+        ))
+    }
+}
+
+/// One recorded row. Units SI, angles rad. Optional fields are NaN-free: `None` means "not produced".
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time (s).
+    pub t: f64,
+    /// Pose `[x, y, ψ]`.
+    pub eta: [f64; 3],
+    /// Ground-referenced body velocity `[u, v, r]`.
+    pub nu: [f64; 3],
+    /// Path parameter ζ.
+    pub zeta: f64,
+    /// Desired point `P_d(ζ)`.
+    pub pd: [f64; 2],
+    /// VRP errors (with β̂).
+    pub errors: VrpErrors,
+    /// True crab angle `atan2(v, u)` (rad).
+    pub beta_true: f64,
+    /// Observer's β̂ (rad), if an observer runs.
+    pub beta_hat: Option<f64>,
+    /// Guidance output.
+    pub command: GuidanceCommand,
+    /// Applied (saturated) actuator force and torque.
+    pub tau: Tau,
+    /// Whether the command was saturated (surge, yaw).
+    pub saturated: (bool, bool),
+    /// The current.
+    pub current: CurrentSample,
+    /// Guidance diagnostics.
+    pub guidance: GuidanceReport,
+    /// Observer internals, if an observer runs.
+    pub observer: Option<ObserverReport>,
+    /// Inner-loop internals.
+    pub inner: crate::control::InnerLoopReport,
+}
+
+/// Where samples go.
+pub trait Recorder {
+    /// Take one sample.
+    fn record(&mut self, sample: &Sample);
+}
+
+/// Keeps every sample in memory.
+#[derive(Debug, Default, Clone)]
+pub struct MemoryRecorder {
+    /// The samples, in time order.
+    pub samples: Vec<Sample>,
+}
+
+impl Recorder for MemoryRecorder {
+    fn record(&mut self, sample: &Sample) {
+        self.samples.push(*sample);
+    }
+}
+
+/// Discards samples (for benchmarks and soak runs that only need the summary).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NullRecorder;
+
+impl Recorder for NullRecorder {
+    fn record(&mut self, _: &Sample) {}
+}
+
+impl<F: FnMut(&Sample)> Recorder for F {
+    fn record(&mut self, sample: &Sample) {
+        self(sample)
+    }
+}
+
+/// Counters over a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunSummary {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Plant steps taken.
+    pub plant_steps: u64,
+    /// Guidance steps taken.
+    pub guidance_steps: u64,
+    /// Guidance steps where the law used its fallback.
+    pub fallbacks: u64,
+    /// Inner-loop steps with the surge force saturated.
+    pub surge_saturated_steps: u64,
+    /// Inner-loop steps with the yaw torque saturated.
+    pub yaw_saturated_steps: u64,
+    /// Inner-loop steps.
+    pub inner_steps: u64,
+}
+
+/// Failures during a run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// A signal became NaN or infinite.
+    #[error("non-finite value in {signal} at step {step} (t = {t:.3} s)")]
+    NonFinite {
+        /// Which signal.
+        signal: &'static str,
+        /// Plant step index.
+        step: u64,
+        /// Time (s).
+        t: f64,
+    },
+}
+
+/// Everything a closed-loop run is made of.
+pub struct Simulation {
+    plant: Plant,
+    current: Current,
+    path: Box<dyn Path>,
+    guidance: Box<dyn Guidance>,
+    inner: Box<dyn InnerLoop>,
+    observer: Option<Box<dyn SideslipObserver>>,
+    reference: Reference,
+    input_box: InputBox,
+    rates: Rates,
+    plant_per_inner: u64,
+    inner_per_guidance: u64,
+    initial: PlantState,
+    initial_zeta: f64,
+    // Run state.
+    state: PlantState,
+    zeta: f64,
+    step: u64,
+    command: GuidanceCommand,
+    tau: Tau,
+    saturated: (bool, bool),
+    last_sample: Option<Sample>,
+    summary: RunSummary,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("guidance", &self.guidance.name())
+            .field("inner", &self.inner.name())
+            .field("t", &self.time())
+            .finish()
+    }
+}
+
+/// The parts of a [`Simulation`].
+pub struct SimulationParts {
+    /// The plant.
+    pub plant: Plant,
+    /// The current.
+    pub current: Current,
+    /// The path.
+    pub path: Box<dyn Path>,
+    /// The guidance law.
+    pub guidance: Box<dyn Guidance>,
+    /// The inner loop.
+    pub inner: Box<dyn InnerLoop>,
+    /// The sideslip observer, if any.
+    pub observer: Option<Box<dyn SideslipObserver>>,
+    /// `U_d`, `E_x`.
+    pub reference: Reference,
+    /// The admissible input set.
+    pub input_box: InputBox,
+    /// Step sizes.
+    pub rates: Rates,
+    /// Initial plant state (the vehicle starts at rest relative to the *ground* if `nu_r` is set so).
+    pub initial: PlantState,
+    /// Initial path parameter ζ(0).
+    pub initial_zeta: f64,
+}
+
+impl Simulation {
+    /// Assemble a simulation; validates the rates, reference and input box.
+    pub fn new(p: SimulationParts) -> Result<Self, ConfigError> {
+        let (plant_per_inner, inner_per_guidance) = p.rates.validate()?;
+        p.reference.validate()?;
+        p.input_box.validate()?;
+        p.current.validate()?;
+        for (i, v) in p
+            .initial
+            .eta
+            .iter()
+            .chain(p.initial.nu_r.iter())
+            .enumerate()
+        {
+            ConfigError::require_finite(&format!("initial[{i}]"), *v)?;
+        }
+        ConfigError::require_finite("path.zeta0", p.initial_zeta)?;
+        let pt = p.path.eval(p.initial_zeta);
+        if !(pt.speed() > 1e-9) || !pt.speed().is_finite() {
+            return Err(ConfigError::Invalid {
+                field: "path".into(),
+                message: format!("path derivative norm {} at zeta0 must be > 0", pt.speed()),
+            });
+        }
+        Ok(Self {
+            plant: p.plant,
+            current: p.current,
+            path: p.path,
+            guidance: p.guidance,
+            inner: p.inner,
+            observer: p.observer,
+            reference: p.reference,
+            input_box: p.input_box,
+            rates: p.rates,
+            plant_per_inner,
+            inner_per_guidance,
+            initial: p.initial,
+            initial_zeta: p.initial_zeta,
+            state: p.initial,
+            zeta: p.initial_zeta,
+            step: 0,
+            command: GuidanceCommand::default(),
+            tau: Tau::default(),
+            saturated: (false, false),
+            last_sample: None,
+            summary: RunSummary::default(),
+        })
+    }
+
+    /// Current simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.rates.plant_dt
+    }
+
+    /// The plant state.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// The path parameter ζ.
+    pub fn zeta(&self) -> f64 {
+        self.zeta
+    }
+
+    /// The counters so far.
+    pub fn summary(&self) -> &RunSummary {
+        &self.summary
+    }
+
+    /// The guidance law.
+    pub fn guidance(&self) -> &dyn Guidance {
+        self.guidance.as_ref()
+    }
+
+    /// The current model.
+    pub fn current(&self) -> &Current {
+        &self.current
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The most recent guidance-instant sample.
+    pub fn last_sample(&self) -> Option<&Sample> {
+        self.last_sample.as_ref()
+    }
+
+    /// Back to the initial conditions; every component reset.
+    pub fn reset(&mut self) {
+        self.state = self.initial;
+        self.zeta = self.initial_zeta;
+        self.step = 0;
+        self.command = GuidanceCommand::default();
+        self.tau = Tau::default();
+        self.saturated = (false, false);
+        self.last_sample = None;
+        self.summary = RunSummary::default();
+        self.current.reset();
+        self.guidance.reset();
+        self.inner.reset();
+        if let Some(o) = self.observer.as_mut() {
+            o.reset();
+        }
+    }
+
+    /// Advance one plant step, recording at guidance instants.
+    pub fn step(&mut self, recorder: &mut dyn Recorder) -> Result<(), SimError> {
+        let t = self.time();
+        let current = self.current.sample(t);
+        let nu = self.state.ground_velocity(current.ned.velocity);
+        let eta = self.state.eta;
+        let guidance_period = self.plant_per_inner * self.inner_per_guidance;
+        let at_guidance = self.step % guidance_period == 0;
+        let mut sample = None;
+        if at_guidance {
+            let point = self.path.eval(self.zeta);
+            let raw = vrp_errors(&eta, &point, self.reference.ex, self.reference.ud, 0.0);
+            let beta_hat = self.observer.as_mut().map(|o| {
+                o.update(&ObserverContext {
+                    t,
+                    dt: self.rates.guidance_dt,
+                    eps: [raw.x_e, raw.y_e],
+                    gamma_d: raw.gamma_d,
+                    psi: eta[2],
+                    nu,
+                    ud: self.reference.ud,
+                    ex: self.reference.ex,
+                })
+            });
+            let errors = VrpErrors {
+                psi_e: ssa(raw.gamma_d - beta_hat.unwrap_or(0.0) - eta[2]),
+                ..raw
+            };
+            let ctx = GuidanceContext {
+                t,
+                dt: self.rates.guidance_dt,
+                eta,
+                nu,
+                path: self.path.as_ref(),
+                zeta: self.zeta,
+                point,
+                reference: self.reference,
+                beta_hat: beta_hat.unwrap_or(0.0),
+                errors,
+                input_box: self.input_box,
+            };
+            self.command = self.guidance.step(&ctx);
+            let report = self.guidance.report();
+            self.summary.guidance_steps += 1;
+            if report.fallback {
+                self.summary.fallbacks += 1;
+            }
+            if !(self.command.u_ref.is_finite() && self.command.r_ref.is_finite()) {
+                return Err(SimError::NonFinite {
+                    signal: "guidance command (u_ref, r_ref)",
+                    step: self.step,
+                    t,
+                });
+            }
+            if let Some(b) = beta_hat {
+                if !b.is_finite() {
+                    return Err(SimError::NonFinite {
+                        signal: "observer beta_hat",
+                        step: self.step,
+                        t,
+                    });
+                }
+            }
+            sample = Some(Sample {
+                t,
+                eta,
+                nu,
+                zeta: self.zeta,
+                pd: point.p,
+                errors,
+                beta_true: crab_angle(&nu),
+                beta_hat,
+                command: self.command,
+                tau: Tau::default(),
+                saturated: (false, false),
+                current,
+                guidance: report,
+                observer: self.observer.as_ref().map(|o| o.report()),
+                inner: Default::default(),
+            });
+        }
+        if self.step % self.plant_per_inner == 0 {
+            let p = self.plant.params();
+            let cmd = self.inner.step(&InnerLoopContext {
+                t,
+                dt: self.rates.inner_dt,
+                nu,
+                u_ref: self.command.u_ref,
+                r_ref: self.command.r_ref,
+                surge_max: p.surge_force_max,
+                surge_reverse_max: p.surge_force_reverse_max,
+                yaw_max: p.yaw_torque_max,
+            });
+            if !(cmd.surge.is_finite() && cmd.yaw.is_finite()) {
+                return Err(SimError::NonFinite {
+                    signal: "inner-loop force/torque",
+                    step: self.step,
+                    t,
+                });
+            }
+            self.tau = self.plant.saturate(cmd);
+            self.saturated = (self.tau.surge != cmd.surge, self.tau.yaw != cmd.yaw);
+            self.summary.inner_steps += 1;
+            self.summary.surge_saturated_steps += self.saturated.0 as u64;
+            self.summary.yaw_saturated_steps += self.saturated.1 as u64;
+        }
+        if let Some(mut s) = sample {
+            s.tau = self.tau;
+            s.saturated = self.saturated;
+            s.inner = self.inner.report();
+            if (self.summary.guidance_steps - 1) % self.rates.record_every as u64 == 0 {
+                recorder.record(&s);
+            }
+            self.last_sample = Some(s);
+        }
+        self.integrate(t);
+        self.step += 1;
+        self.summary.plant_steps = self.step;
+        self.summary.duration = self.time();
+        let x = &self.state;
+        if !(x.eta.iter().chain(x.nu_r.iter()).all(|v| v.is_finite()) && self.zeta.is_finite()) {
+            return Err(SimError::NonFinite {
+                signal: "plant state",
+                step: self.step,
+                t: self.time(),
+            });
+        }
+        Ok(())
+    }
+
+    fn integrate(&mut self, t: f64) {
+        let h = self.rates.plant_dt;
+        let x0 = [
+            self.state.eta[0],
+            self.state.eta[1],
+            self.state.eta[2],
+            self.state.nu_r[0],
+            self.state.nu_r[1],
+            self.state.nu_r[2],
+            self.zeta,
+        ];
+        let (plant, current, path, tau, ud) = (
+            &self.plant,
+            &self.current,
+            self.path.as_ref(),
+            self.tau,
+            self.reference.ud,
+        );
+        let mut f = |ti: f64, x: &[f64; 7]| -> [f64; 7] {
+            let c = current.sample(ti);
+            let d = plant.derivative(&[x[0], x[1], x[2], x[3], x[4], x[5]], tau, &c.ned);
+            [
+                d[0],
+                d[1],
+                d[2],
+                d[3],
+                d[4],
+                d[5],
+                path.eval(x[6]).zeta_rate(ud),
+            ]
+        };
+        let x = rk4(&mut f, t, &x0, h);
+        self.current.advance(h);
+        self.state.eta = [x[0], x[1], ssa(x[2])];
+        self.state.nu_r = [x[3], x[4], x[5]];
+        self.zeta = match self.path.period() {
+            Some(p) => {
+                let (lo, _) = self.path.domain();
+                lo + (x[6] - lo).rem_euclid(p)
+            }
+            None => x[6],
+        };
+    }
+
+    /// Run until `duration` (s), recording into `recorder`.
+    pub fn run_for(
+        &mut self,
+        duration: f64,
+        recorder: &mut dyn Recorder,
+    ) -> Result<RunSummary, SimError> {
+        let n = (duration / self.rates.plant_dt).round() as u64;
+        for _ in 0..n {
+            self.step(recorder)?;
+        }
+        Ok(self.summary)
+    }
+}

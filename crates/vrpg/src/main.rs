@@ -1,0 +1,197 @@
+//! `vrpg`: the command-line front end of vrp-guidance.
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use vrp_guidance::scenario::{Scenario, GUIDANCE_LAWS, INNER_LOOPS, OBSERVERS, PRESETS};
+use vrpg::config::load_scenario;
+use vrpg::output::CsvRecorder;
+
+#[derive(Parser)]
+#[command(
+    name = "vrpg",
+    version,
+    about = "VRP guidance and control of underactuated marine vehicles"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one scenario (a preset name or a TOML file) and write timeseries.csv and summary.json.
+    Run(RunArgs),
+    /// List scenario presets, vehicles, guidance laws, inner loops and observers.
+    Presets,
+    /// Parse and validate a scenario file without running it.
+    CheckConfig {
+        /// The TOML file (or a preset name).
+        file: String,
+    },
+    /// Print a preset (or a file, with defaults filled in) as TOML.
+    Show {
+        /// Preset name or TOML file.
+        scenario: String,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Preset name (see `vrpg presets`) or path to a TOML scenario file.
+    scenario: String,
+    /// Output folder; the run goes to DIR/<run name>/.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Override the guidance law.
+    #[arg(long)]
+    guidance: Option<String>,
+    /// Override the inner loop.
+    #[arg(long = "inner-loop")]
+    inner_loop: Option<String>,
+    /// Override the vehicle preset.
+    #[arg(long)]
+    vehicle: Option<String>,
+    /// Override the duration (s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Override the seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Override the observer.
+    #[arg(long)]
+    observer: Option<String>,
+    /// Replace an existing run folder.
+    #[arg(long)]
+    force: bool,
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run(args) => run(args),
+        Command::Presets => {
+            presets();
+            Ok(())
+        }
+        Command::CheckConfig { file } => {
+            let s = load_scenario(&file)?;
+            println!(
+                "{file}: ok (scenario '{}', {} s, guidance {}, inner loop {})",
+                s.name, s.duration, s.guidance.law, s.inner_loop.kind
+            );
+            Ok(())
+        }
+        Command::Show { scenario } => {
+            let s = load_scenario(&scenario)?;
+            print!("{}", toml::to_string(&s)?);
+            Ok(())
+        }
+    }
+}
+
+fn presets() {
+    println!("Scenario presets:");
+    for (n, d) in PRESETS {
+        println!("  {n:<24} {d}");
+    }
+    println!("Vehicles (--vehicle):");
+    for n in vrp_guidance::model::VehicleParams::PRESETS {
+        let p = vrp_guidance::model::VehicleParams::preset(n).expect("listed preset exists");
+        println!("  {n:<24} {}", p.provenance);
+    }
+    println!("Guidance laws (--guidance):");
+    for (n, d) in GUIDANCE_LAWS {
+        println!("  {n:<24} {d}");
+    }
+    println!("Inner loops (--inner-loop):");
+    for (n, d) in INNER_LOOPS {
+        println!("  {n:<24} {d}");
+    }
+    println!("Observers (--observer):");
+    for (n, d) in OBSERVERS {
+        println!("  {n:<24} {d}");
+    }
+}
+
+fn apply_overrides(mut s: Scenario, a: &RunArgs) -> Result<Scenario> {
+    if let Some(g) = &a.guidance {
+        s.guidance.law = g.clone();
+    }
+    if let Some(i) = &a.inner_loop {
+        s.inner_loop.kind = i.clone();
+    }
+    if let Some(v) = &a.vehicle {
+        s.vehicle.preset = v.clone();
+    }
+    if let Some(o) = &a.observer {
+        s.observer.kind = o.clone();
+    }
+    if let Some(d) = a.duration {
+        s.duration = d;
+    }
+    if let Some(seed) = a.seed {
+        s.seed = seed;
+    }
+    s.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(s)
+}
+
+fn run(args: RunArgs) -> Result<()> {
+    let scn = apply_overrides(load_scenario(&args.scenario)?, &args)?;
+    let dir = args.out.join(&scn.name);
+    if dir.exists() && !args.force {
+        bail!(
+            "{} already exists; pass --force to replace it",
+            dir.display()
+        );
+    }
+    let mut sim = scn.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    eprintln!("scenario {}: {}", scn.name, sim.current().describe());
+    eprintln!(
+        "vehicle {}, guidance {}, inner loop {}, observer {}, {} s",
+        scn.vehicle.preset, scn.guidance.law, scn.inner_loop.kind, scn.observer.kind, scn.duration
+    );
+    // Write into a temporary folder and rename at the end, so an interrupted run leaves nothing that
+    // looks complete.
+    let tmp = args.out.join(format!(".{}.partial", scn.name));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp)?;
+    }
+    std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let file = std::fs::File::create(tmp.join("timeseries.csv"))?;
+    let mut rec = CsvRecorder::new(std::io::BufWriter::new(file))?;
+    let summary = sim
+        .run_for(scn.duration, &mut rec)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (_, rows) = rec.finish()?;
+    let last = sim.last_sample().copied();
+    let json = serde_json::json!({
+        "scenario": scn.name,
+        "duration_s": summary.duration,
+        "guidance_steps": summary.guidance_steps,
+        "fallbacks": summary.fallbacks,
+        "surge_saturated_fraction": summary.surge_saturated_steps as f64 / summary.inner_steps.max(1) as f64,
+        "yaw_saturated_fraction": summary.yaw_saturated_steps as f64 / summary.inner_steps.max(1) as f64,
+        "rows": rows,
+        "final": last.map(|s| serde_json::json!({"x_e": s.errors.x_e, "y_e": s.errors.y_e, "psi_e": s.errors.psi_e})),
+        "config": scn,
+    });
+    std::fs::write(
+        tmp.join("summary.json"),
+        serde_json::to_string_pretty(&json)? + "\n",
+    )?;
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir)?;
+    }
+    std::fs::rename(&tmp, &dir)?;
+    eprintln!("wrote {}", dir.display());
+    Ok(())
+}

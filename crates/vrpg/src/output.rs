@@ -1,0 +1,141 @@
+//! Run outputs: the time-series CSV (schema in the README) and the JSON summary.
+
+use std::io::Write;
+use vrp_guidance::sim::{Recorder, Sample};
+
+/// CSV columns, in order. SI units, radians. Empty cells mean "not produced by this run".
+pub const CSV_COLUMNS: &[&str] = &[
+    "t",
+    "x",
+    "y",
+    "psi",
+    "u",
+    "v",
+    "r",
+    "zeta",
+    "x_d",
+    "y_d",
+    "x_e",
+    "y_e",
+    "psi_e",
+    "gamma_d",
+    "beta_true",
+    "beta_hat",
+    "u_ref",
+    "r_ref",
+    "u_e",
+    "r_e",
+    "tau_x",
+    "tau_n",
+    "sat_x",
+    "sat_n",
+    "current_speed",
+    "current_dir",
+    "solve_time_us",
+    "iterations",
+    "status",
+    "cost",
+    "clf_active",
+    "fallback",
+    "beta_law",
+    "s_eps_11",
+    "s_eps_12",
+    "s_eps_22",
+    "s_beta",
+    "s_u",
+    "s_r",
+];
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+/// One CSV line for a sample (no newline). Numbers use Rust's shortest round-trip formatting, so a
+/// seed gives byte-identical files.
+pub fn csv_row(s: &Sample) -> String {
+    let obs = s.observer;
+    let g = &s.guidance;
+    let cols: Vec<String> = vec![
+        s.t.to_string(),
+        s.eta[0].to_string(),
+        s.eta[1].to_string(),
+        s.eta[2].to_string(),
+        s.nu[0].to_string(),
+        s.nu[1].to_string(),
+        s.nu[2].to_string(),
+        s.zeta.to_string(),
+        s.pd[0].to_string(),
+        s.pd[1].to_string(),
+        s.errors.x_e.to_string(),
+        s.errors.y_e.to_string(),
+        s.errors.psi_e.to_string(),
+        s.errors.gamma_d.to_string(),
+        s.beta_true.to_string(),
+        opt(s.beta_hat),
+        s.command.u_ref.to_string(),
+        s.command.r_ref.to_string(),
+        (s.nu[0] - s.command.u_ref).to_string(),
+        (s.nu[2] - s.command.r_ref).to_string(),
+        s.tau.surge.to_string(),
+        s.tau.yaw.to_string(),
+        (s.saturated.0 as u8).to_string(),
+        (s.saturated.1 as u8).to_string(),
+        s.current.speed.to_string(),
+        s.current.direction.to_string(),
+        opt(g.solve_time_us),
+        opt(g.iterations),
+        opt(g.status),
+        opt(g.cost),
+        opt(g.clf_active.map(|b| b as u8)),
+        (g.fallback as u8).to_string(),
+        opt(g.beta_estimate),
+        opt(obs.map(|o| o.s_eps[0][0])),
+        opt(obs.map(|o| o.s_eps[0][1])),
+        opt(obs.map(|o| o.s_eps[1][1])),
+        opt(obs.map(|o| o.s_beta)),
+        s.inner.s_u.to_string(),
+        s.inner.s_r.to_string(),
+    ];
+    debug_assert_eq!(cols.len(), CSV_COLUMNS.len());
+    cols.join(",")
+}
+
+/// Streams samples to a CSV writer. I/O errors are kept and reported by [`CsvRecorder::finish`].
+pub struct CsvRecorder<W: Write> {
+    out: W,
+    error: Option<std::io::Error>,
+    rows: u64,
+}
+
+impl<W: Write> CsvRecorder<W> {
+    /// Write the header and return the recorder.
+    pub fn new(mut out: W) -> std::io::Result<Self> {
+        writeln!(out, "{}", CSV_COLUMNS.join(","))?;
+        Ok(Self {
+            out,
+            error: None,
+            rows: 0,
+        })
+    }
+
+    /// Flush and return the writer and the row count, or the first I/O error.
+    pub fn finish(mut self) -> std::io::Result<(W, u64)> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.out.flush()?;
+        Ok((self.out, self.rows))
+    }
+}
+
+impl<W: Write> Recorder for CsvRecorder<W> {
+    fn record(&mut self, s: &Sample) {
+        if self.error.is_none() {
+            if let Err(e) = writeln!(self.out, "{}", csv_row(s)) {
+                self.error = Some(e);
+            } else {
+                self.rows += 1;
+            }
+        }
+    }
+}
