@@ -452,15 +452,17 @@ mod tests {
             let nom = NominalModel::from_params(&p, NominalDamping::Linear, 0.0, 0.0);
             let x = [0.0, 0.0, 0.3, 0.7, -0.1, 0.05];
             let d = plant.derivative(&x, Tau::default(), &still());
-            // Sway: the paper's (4b) omits the m23 τ_r coupling; with τ = 0 compare yaw only.
+            // Sway is not compared: the paper's (4b) omits the m23 coupling (paper-notes §3).
             assert!(
                 (d[5] - nom.f_r(0.7, -0.1, 0.05)).abs() < 1e-12,
                 "{}",
                 p.name
             );
-            if p.m23 == 0.0 {
-                assert!((d[3] - nom.f_u(0.7, -0.1, 0.05)).abs() < 1e-12);
-            }
+            assert!(
+                (d[3] - nom.f_u(0.7, -0.1, 0.05)).abs() < 1e-12,
+                "{}",
+                p.name
+            );
         }
     }
 }

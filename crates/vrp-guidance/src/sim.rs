@@ -265,7 +265,7 @@ impl Simulation {
         }
         ConfigError::require_finite("path.zeta0", p.initial_zeta)?;
         let pt = p.path.eval(p.initial_zeta);
-        if !(pt.speed() > 1e-9) || !pt.speed().is_finite() {
+        if !pt.speed().is_finite() || pt.speed() <= 1e-9 {
             return Err(ConfigError::Invalid {
                 field: "path".into(),
                 message: format!("path derivative norm {} at zeta0 must be > 0", pt.speed()),

@@ -11,7 +11,7 @@ pub fn parse_scenario(text: &str, origin: &str) -> Result<Scenario> {
         let msg = e.message().trim().to_string();
         match e.span() {
             Some(span) => {
-                let line = text[..span.start.min(text.len())].lines().count().max(1);
+                let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
                 anyhow::anyhow!("{origin}: line {line}: {msg}")
             }
             None => anyhow::anyhow!("{origin}: {msg}"),

@@ -53,7 +53,7 @@ struct RunArgs {
     #[arg(long)]
     vehicle: Option<String>,
     /// Override the duration (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Override the seed.
     #[arg(long)]
