@@ -3,13 +3,21 @@
 //! Every law implements [`Guidance`]. The simulator calls [`Guidance::step`] once per guidance period δ
 //! with a [`GuidanceContext`] holding the measurements, the path and the VRP errors.
 
+pub mod heading;
+pub mod los;
 pub mod lyapunov;
+pub mod projection;
+pub mod vrp_pi;
 
 use crate::path::{Path, PathPoint};
 use crate::vrp::VrpErrors;
 use crate::ConfigError;
 
+pub use heading::{HeadingLaw, HeadingLawSettings, SpeedLawSettings};
+pub use los::{AlosSettings, IlosSettings, LosGuidance, PlosSettings};
 pub use lyapunov::{LyapunovGains, LyapunovLaw};
+pub use projection::{ClosestPoint, Projection, ProjectorSettings};
+pub use vrp_pi::{VrpPi, VrpPiSettings};
 
 /// The admissible set `𝒰` of the virtual input `v = [u, r]` (paper §5.1, (39d)).
 #[derive(Debug, Clone, Copy, PartialEq)]
