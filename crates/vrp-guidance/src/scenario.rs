@@ -7,7 +7,10 @@
 
 use crate::control::{InnerLoop, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
-use crate::guidance::{Guidance, InputBox, LyapunovGains, LyapunovLaw, Reference};
+use crate::guidance::{
+    AlosSettings, Guidance, IlosSettings, InputBox, LosGuidance, LyapunovGains, LyapunovLaw,
+    PlosSettings, Reference, VrpPi, VrpPiSettings,
+};
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
 use crate::observer::SideslipObserver;
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
@@ -394,6 +397,14 @@ pub struct GuidanceConfig {
     pub law: String,
     /// Gains of the auxiliary law (43), also used as the LNMPC's CLF reference and fallback.
     pub lyapunov: LyapunovGains,
+    /// VRP-PI gains (`vrp-pi`).
+    pub vrp_pi: VrpPiSettings,
+    /// PLOS settings (`plos`).
+    pub plos: PlosSettings,
+    /// ILOS settings (`ilos`).
+    pub ilos: IlosSettings,
+    /// ALOS settings (`alos`).
+    pub alos: AlosSettings,
 }
 
 impl Default for GuidanceConfig {
@@ -401,6 +412,10 @@ impl Default for GuidanceConfig {
         Self {
             law: "lyapunov".into(),
             lyapunov: LyapunovGains::default(),
+            vrp_pi: VrpPiSettings::default(),
+            plos: PlosSettings::default(),
+            ilos: IlosSettings::default(),
+            alos: AlosSettings::default(),
         }
     }
 }
@@ -441,10 +456,28 @@ impl Default for ObserverConfig {
 }
 
 /// Guidance laws by the names scenario files and `--guidance` take, with a one-line description.
-pub const GUIDANCE_LAWS: &[(&str, &str)] = &[(
-    "lyapunov",
-    "auxiliary Lyapunov law, paper Eq. (43), clipped into the input box",
-)];
+pub const GUIDANCE_LAWS: &[(&str, &str)] = &[
+    (
+        "lyapunov",
+        "auxiliary Lyapunov law, paper Eq. (43), clipped into the input box",
+    ),
+    (
+        "vrp-pi",
+        "VRP-PI: PI kinematic law on the VRP errors (paper's baseline, after Degorre et al. 2024a; reconstruction)",
+    ),
+    (
+        "plos",
+        "PLOS: proportional LOS course law on the closest point (Fossen 2021, MSS LOSchi.m)",
+    ),
+    (
+        "ilos",
+        "ILOS: integral LOS heading law (Borhaug et al. 2008, MSS ILOSpsi.m)",
+    ),
+    (
+        "alos",
+        "ALOS: adaptive LOS heading law with projection (Fossen 2023, Fossen & Aguiar 2024, MSS ALOSpsi.m)",
+    ),
+];
 
 /// Inner loops by name.
 pub const INNER_LOOPS: &[(&str, &str)] = &[(
@@ -602,6 +635,22 @@ impl Scenario {
             "lyapunov" => {
                 g.lyapunov.validate("guidance.lyapunov")?;
                 Ok(Box::new(LyapunovLaw { gains: g.lyapunov }))
+            }
+            "vrp-pi" => {
+                g.vrp_pi.validate("guidance.vrp_pi")?;
+                Ok(Box::new(VrpPi::new(g.vrp_pi)))
+            }
+            "plos" => {
+                g.plos.validate("guidance.plos")?;
+                Ok(Box::new(LosGuidance::plos(&g.plos)))
+            }
+            "ilos" => {
+                g.ilos.validate("guidance.ilos")?;
+                Ok(Box::new(LosGuidance::ilos(&g.ilos)))
+            }
+            "alos" => {
+                g.alos.validate("guidance.alos")?;
+                Ok(Box::new(LosGuidance::alos(&g.alos)))
             }
             other => Err(unknown("guidance.law", other, GUIDANCE_LAWS)),
         }
