@@ -2,6 +2,12 @@
 //!
 //! Every observer implements [`SideslipObserver`]; the simulator updates it once per guidance step,
 //! before the guidance law, and hands its β̂ to the law through the context.
+//!
+//! - [`besancon`]: the generic Besançon adaptive observer (Eq. 25), `C = I`, scalar parameter.
+
+pub mod besancon;
+
+pub use besancon::{AdaptiveObserver, AdaptiveObserverParams};
 
 /// What an observer sees at one guidance step.
 #[derive(Debug, Clone, Copy)]
