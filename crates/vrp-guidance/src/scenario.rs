@@ -8,8 +8,8 @@
 use crate::control::{InnerLoop, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
 use crate::guidance::{
-    AlosSettings, Guidance, IlosSettings, InputBox, LosGuidance, LyapunovGains, LyapunovLaw,
-    PlosSettings, Reference, VrpPi, VrpPiSettings,
+    AlosSettings, AoLos, AoLosSettings, Guidance, IlosSettings, InputBox, LosGuidance,
+    LyapunovGains, LyapunovLaw, PlosSettings, Reference, VrpPi, VrpPiSettings,
 };
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
 use crate::observer::SideslipObserver;
@@ -399,6 +399,8 @@ pub struct GuidanceConfig {
     pub lyapunov: LyapunovGains,
     /// VRP-PI gains (`vrp-pi`).
     pub vrp_pi: VrpPiSettings,
+    /// AO-LOS settings (`ao-los`).
+    pub ao_los: AoLosSettings,
     /// PLOS settings (`plos`).
     pub plos: PlosSettings,
     /// ILOS settings (`ilos`).
@@ -413,6 +415,7 @@ impl Default for GuidanceConfig {
             law: "lyapunov".into(),
             lyapunov: LyapunovGains::default(),
             vrp_pi: VrpPiSettings::default(),
+            ao_los: AoLosSettings::default(),
             plos: PlosSettings::default(),
             ilos: IlosSettings::default(),
             alos: AlosSettings::default(),
@@ -464,6 +467,10 @@ pub const GUIDANCE_LAWS: &[(&str, &str)] = &[
     (
         "vrp-pi",
         "VRP-PI: PI kinematic law on the VRP errors (paper's baseline, after Degorre et al. 2024a; reconstruction)",
+    ),
+    (
+        "ao-los",
+        "AO-LOS: LOS with a Besancon adaptive sideslip observer (paper's baseline, after Martinovic et al. 2024; reconstruction)",
     ),
     (
         "plos",
@@ -640,6 +647,7 @@ impl Scenario {
                 g.vrp_pi.validate("guidance.vrp_pi")?;
                 Ok(Box::new(VrpPi::new(g.vrp_pi)))
             }
+            "ao-los" => Ok(Box::new(AoLos::new(g.ao_los)?)),
             "plos" => {
                 g.plos.validate("guidance.plos")?;
                 Ok(Box::new(LosGuidance::plos(&g.plos)))

@@ -181,7 +181,11 @@ mod tests {
             let t = k as f64 * h;
             l.step(ssa(3.0 + w * t), 0.0, h, -10.0, 10.0);
             if k > 300 {
-                assert!((l.desired_rate() - w).abs() < 1e-9, "k={k} {}", l.desired_rate());
+                assert!(
+                    (l.desired_rate() - w).abs() < 1e-9,
+                    "k={k} {}",
+                    l.desired_rate()
+                );
             }
         }
     }

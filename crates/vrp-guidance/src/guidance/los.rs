@@ -130,7 +130,13 @@ impl Default for PlosSettings {
 impl PlosSettings {
     /// Ranges: Δ ∈ [10⁻³, 10⁴] m, and the shared sections'.
     pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
-        validate_common(section, self.delta, &self.heading, &self.speed, &self.projector)
+        validate_common(
+            section,
+            self.delta,
+            &self.heading,
+            &self.speed,
+            &self.projector,
+        )
     }
 }
 
@@ -167,7 +173,13 @@ impl Default for IlosSettings {
 impl IlosSettings {
     /// Ranges: κ ∈ [0, 100], and the common ones.
     pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
-        validate_common(section, self.delta, &self.heading, &self.speed, &self.projector)?;
+        validate_common(
+            section,
+            self.delta,
+            &self.heading,
+            &self.speed,
+            &self.projector,
+        )?;
         ConfigError::require_in_range(&format!("{section}.kappa"), self.kappa, 0.0, 100.0)
     }
 }
@@ -208,7 +220,13 @@ impl Default for AlosSettings {
 impl AlosSettings {
     /// Ranges: γ ∈ (0, 100], β̂_max ∈ (0, 89] deg, and the common ones.
     pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
-        validate_common(section, self.delta, &self.heading, &self.speed, &self.projector)?;
+        validate_common(
+            section,
+            self.delta,
+            &self.heading,
+            &self.speed,
+            &self.projector,
+        )?;
         ConfigError::require_in_range(&format!("{section}.gamma"), self.gamma, 1e-12, 100.0)?;
         ConfigError::require_in_range(
             &format!("{section}.beta_max_deg"),
@@ -221,7 +239,10 @@ impl AlosSettings {
 
 #[derive(Debug, Clone)]
 enum Kind {
-    Plos { delta: f64, course_from_velocity: bool },
+    Plos {
+        delta: f64,
+        course_from_velocity: bool,
+    },
     Ilos(IlosCore),
     Alos(AlosCore),
 }
@@ -339,12 +360,9 @@ impl Guidance for LosGuidance {
         };
         let bx = &ctx.input_box;
         let r_ref = self.heading.step(psi_d, psi, ctx.dt, bx.r_min, bx.r_max);
-        let u_ref = self.speed.u_ref(
-            ctx.reference.ud,
-            pr.lag_of(&ctx.point),
-            bx.u_min,
-            bx.u_max,
-        );
+        let u_ref = self
+            .speed
+            .u_ref(ctx.reference.ud, pr.lag_of(&ctx.point), bx.u_min, bx.u_max);
         self.last_psi_d = psi_d;
         self.last_cross = y_e;
         GuidanceCommand { u_ref, r_ref }
@@ -430,7 +448,10 @@ mod tests {
         let c = ctx(&line, [-2.0, 0.0, PI / 2.0], [0.5, 0.1, 0.0], err, 0.0);
         let cmd = g.step(&c);
         let (psi_d, y_e) = g.last_heading_and_cross_track();
-        assert!((y_e - 2.0).abs() < 1e-12, "right of the path is positive: {y_e}");
+        assert!(
+            (y_e - 2.0).abs() < 1e-12,
+            "right of the path is positive: {y_e}"
+        );
         let expect = PI / 2.0 - (0.2f64).atan() - (0.1f64).atan2(0.5);
         assert!((psi_d - expect).abs() < 1e-12);
         // First heading-law step: no feed-forward; r = 0.5·ssa(ψ_d − ψ).

@@ -3,6 +3,7 @@
 //! Every law implements [`Guidance`]. The simulator calls [`Guidance::step`] once per guidance period δ
 //! with a [`GuidanceContext`] holding the measurements, the path and the VRP errors.
 
+pub mod ao_los;
 pub mod heading;
 pub mod los;
 pub mod lyapunov;
@@ -13,6 +14,7 @@ use crate::path::{Path, PathPoint};
 use crate::vrp::VrpErrors;
 use crate::ConfigError;
 
+pub use ao_los::{AoLos, AoLosObserverSettings, AoLosSettings};
 pub use heading::{HeadingLaw, HeadingLawSettings, SpeedLawSettings};
 pub use los::{AlosSettings, IlosSettings, LosGuidance, PlosSettings};
 pub use lyapunov::{LyapunovGains, LyapunovLaw};

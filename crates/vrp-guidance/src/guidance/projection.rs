@@ -144,7 +144,8 @@ impl ClosestPoint {
         let a = (zb - h).max(lo);
         let b = (zb + h).min(hi);
         let z = refine(path, p, a, b, zb);
-        let at_edge = (z - lo).abs() < 1e-9 * half.max(1.0) || (hi - z).abs() < 1e-9 * half.max(1.0);
+        let at_edge =
+            (z - lo).abs() < 1e-9 * half.max(1.0) || (hi - z).abs() < 1e-9 * half.max(1.0);
         let z = match path.period() {
             Some(per) => {
                 let (dlo, _) = path.domain();
@@ -240,7 +241,11 @@ mod tests {
             let p = [33.0 * th.cos(), 33.0 * th.sin()];
             let q = pr.project(&c, p, 0.0);
             let expect = th.rem_euclid(2.0 * std::f64::consts::PI);
-            assert!((q.zeta - expect).abs() < 1e-10, "k={k} {} vs {expect}", q.zeta);
+            assert!(
+                (q.zeta - expect).abs() < 1e-10,
+                "k={k} {} vs {expect}",
+                q.zeta
+            );
             assert!((q.cross + 3.0).abs() < 1e-10);
         }
     }
@@ -264,7 +269,8 @@ mod tests {
 
     #[test]
     fn spline_projection_agrees_with_a_dense_scan_and_stays_local() {
-        let s = WaypointSpline::new(&[[0.0, 0.0], [20.0, 5.0], [40.0, -5.0], [60.0, 10.0]]).unwrap();
+        let s =
+            WaypointSpline::new(&[[0.0, 0.0], [20.0, 5.0], [40.0, -5.0], [60.0, 10.0]]).unwrap();
         let mut pr = ClosestPoint::new(ProjectorSettings::default());
         let mut seed = 0.0;
         for k in 0..120 {

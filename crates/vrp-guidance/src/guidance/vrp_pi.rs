@@ -93,14 +93,7 @@ impl VrpPi {
 }
 
 /// One conditional-integration channel: returns (kept integral, clipped output).
-fn channel(
-    int: f64,
-    e: f64,
-    dt: f64,
-    out: impl Fn(f64) -> f64,
-    lo: f64,
-    hi: f64,
-) -> (f64, f64) {
+fn channel(int: f64, e: f64, dt: f64, out: impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     let cand = int + dt * e;
     let raw = out(cand);
     let winds = (raw > hi && e > 0.0) || (raw < lo && e < 0.0);
