@@ -286,7 +286,8 @@ mod tests {
         let psi_d = PI / 2.0 - b - (1.5f64 / 3.0).atan();
         let (pd, ye) = g.last_heading_and_cross_track();
         assert!((ye - 1.5).abs() < 1e-12 && (pd - psi_d).abs() < 1e-12);
-        let r = (0.5 * ssa(psi_d - (PI / 2.0 + 0.1))).clamp(-0.2, 0.2);
+        let k = AoLosSettings::default().heading.k_psi;
+        let r = (k * ssa(psi_d - (PI / 2.0 + 0.1))).clamp(-0.2, 0.2);
         assert!((cmd.r_ref - r).abs() < 1e-12);
         assert!((cmd.u_ref - 0.5).abs() < 1e-12);
     }

@@ -43,8 +43,10 @@ use crate::ConfigError;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct HeadingLawSettings {
-    /// Heading gain `k_ψ` (1/s) > 0. Default 0.5 (a 2 s heading time constant, well below the
-    /// yaw-rate box: a 20° error asks for 0.17 rad/s < 0.2 rad/s).
+    /// Heading gain `k_ψ` (1/s) > 0. Default 2 (a 0.5 s heading time constant; errors above
+    /// 0.2/2 rad ≈ 5.7° saturate the paper's yaw-rate box). Chosen from {0.5, 1, 2} on the two paper
+    /// presets with AO-LOS (at 0.5 AO-LOS's start-up transient under the varying current overshoots
+    /// to |y_e| ≈ 15 m); see the issue-5 note for the sweep.
     pub k_psi: f64,
     /// Time constant `T_f` (s) of the filtered derivative of ψ_d, > 0. Default 1 s.
     pub t_f: f64,
@@ -55,7 +57,7 @@ pub struct HeadingLawSettings {
 impl Default for HeadingLawSettings {
     fn default() -> Self {
         Self {
-            k_psi: 0.5,
+            k_psi: 2.0,
             t_f: 1.0,
             feedforward: true,
         }
@@ -152,7 +154,11 @@ mod tests {
 
     #[test]
     fn heading_law_matches_hand_computed_values_and_wraps() {
-        let mut l = HeadingLaw::new(HeadingLawSettings::default());
+        let half = HeadingLawSettings {
+            k_psi: 0.5,
+            ..Default::default()
+        };
+        let mut l = HeadingLaw::new(half);
         // First step: no rate; r = 0.5·ssa(0.3 − 0.1) = 0.1.
         let r = l.step(0.3, 0.1, 0.1, -0.2, 0.2);
         assert!((r - 0.1).abs() < 1e-15);
@@ -164,7 +170,7 @@ mod tests {
         // Wrap: ψ_d = π − 0.1, ψ = −π + 0.1 → error −0.2 (turn the short way), r = −0.1.
         let mut l = HeadingLaw::new(HeadingLawSettings {
             feedforward: false,
-            ..Default::default()
+            ..half
         });
         let r = l.step(PI - 0.1, -PI + 0.1, 0.1, -0.2, 0.2);
         assert!((r + 0.1).abs() < 1e-14, "{r}");

@@ -454,8 +454,9 @@ mod tests {
         );
         let expect = PI / 2.0 - (0.2f64).atan() - (0.1f64).atan2(0.5);
         assert!((psi_d - expect).abs() < 1e-12);
-        // First heading-law step: no feed-forward; r = 0.5·ssa(ψ_d − ψ).
-        assert!((cmd.r_ref - (0.5 * (expect - PI / 2.0)).max(-0.2)).abs() < 1e-12);
+        // First heading-law step: no feed-forward; r = sat(k_ψ·ssa(ψ_d − ψ)).
+        let k = PlosSettings::default().heading.k_psi;
+        assert!((cmd.r_ref - (k * (expect - PI / 2.0)).clamp(-0.2, 0.2)).abs() < 1e-12);
         // Along-track: projection at ζ = 0, reference at ζ = 0 → lag 0 → u_r = U_d.
         assert!((cmd.u_ref - 0.5).abs() < 1e-12);
     }
