@@ -9,7 +9,7 @@ use crate::control::{InnerLoop, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
 use crate::guidance::{Guidance, InputBox, LyapunovGains, LyapunovLaw, Reference};
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
-use crate::observer::SideslipObserver;
+use crate::observer::{Aekf, AekfSettings, SideslipObserver};
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
 use crate::sim::{Rates, Simulation, SimulationParts};
 use crate::ConfigError;
@@ -430,12 +430,15 @@ impl Default for InnerLoopConfig {
 pub struct ObserverConfig {
     /// Observer name; see [`OBSERVERS`]. Default `none`.
     pub kind: String,
+    /// AEKF settings (used when `kind = "aekf"`).
+    pub aekf: AekfSettings,
 }
 
 impl Default for ObserverConfig {
     fn default() -> Self {
         Self {
             kind: "none".into(),
+            aekf: AekfSettings::default(),
         }
     }
 }
@@ -453,7 +456,13 @@ pub const INNER_LOOPS: &[(&str, &str)] = &[(
 )];
 
 /// Sideslip observers by name.
-pub const OBSERVERS: &[(&str, &str)] = &[("none", "no observer: beta_hat = 0")];
+pub const OBSERVERS: &[(&str, &str)] = &[
+    ("none", "no observer: beta_hat = 0"),
+    (
+        "aekf",
+        "adaptive Kalman-like sideslip observer, paper Eq. (25), on the exact VRP kinematics",
+    ),
+];
 
 /// Built-in scenario presets by name, with a description.
 pub const PRESETS: &[(&str, &str)] = &[
@@ -476,8 +485,13 @@ fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
 impl Scenario {
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        // The paper's architecture (Fig. 2): AEKF sideslip observer (Eq. 25) feeding the guidance law.
         let base = Scenario {
             duration: 370.0,
+            observer: ObserverConfig {
+                kind: "aekf".into(),
+                ..ObserverConfig::default()
+            },
             ..Scenario::default()
         };
         match name {
@@ -623,6 +637,7 @@ impl Scenario {
     pub fn build_observer(&self) -> Result<Option<Box<dyn SideslipObserver>>, ConfigError> {
         match self.observer.kind.as_str() {
             "none" => Ok(None),
+            "aekf" => Ok(Some(Box::new(Aekf::new(self.observer.aekf)?))),
             other => Err(unknown("observer.kind", other, OBSERVERS)),
         }
     }

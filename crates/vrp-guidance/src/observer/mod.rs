@@ -4,9 +4,12 @@
 //! before the guidance law, and hands its β̂ to the law through the context.
 //!
 //! - [`besancon`]: the generic Besançon adaptive observer (Eq. 25), `C = I`, scalar parameter.
+//! - [`aekf`]: the paper's AEKF on the VRP errors (Eqs. 22, 25), name `aekf`.
 
+pub mod aekf;
 pub mod besancon;
 
+pub use aekf::{Aekf, AekfParametrisation, AekfSettings};
 pub use besancon::{AdaptiveObserver, AdaptiveObserverParams};
 
 /// What an observer sees at one guidance step.
