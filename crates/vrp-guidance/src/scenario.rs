@@ -5,7 +5,7 @@
 //! Angles in scenario files are in degrees where the field name ends in `_deg`; they are converted
 //! to radians once, here. Unknown fields are rejected.
 
-use crate::control::{InnerLoop, PiGains, PiInnerLoop};
+use crate::control::{InnerLoop, NasmcInnerLoop, NasmcSettings, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
 use crate::guidance::{Guidance, InputBox, LyapunovGains, LyapunovLaw, Reference};
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
@@ -413,6 +413,8 @@ pub struct InnerLoopConfig {
     pub kind: String,
     /// PI gains.
     pub pi: PiGains,
+    /// Neural adaptive sliding-mode settings (used when `kind = "nasmc"`).
+    pub nasmc: NasmcSettings,
 }
 
 impl Default for InnerLoopConfig {
@@ -420,6 +422,7 @@ impl Default for InnerLoopConfig {
         Self {
             kind: "pi".into(),
             pi: PiGains::default(),
+            nasmc: NasmcSettings::default(),
         }
     }
 }
@@ -450,10 +453,16 @@ pub const GUIDANCE_LAWS: &[(&str, &str)] = &[(
 )];
 
 /// Inner loops by name.
-pub const INNER_LOOPS: &[(&str, &str)] = &[(
-    "pi",
-    "model-based PI speed / yaw-rate loop on the nominal model",
-)];
+pub const INNER_LOOPS: &[(&str, &str)] = &[
+    (
+        "pi",
+        "model-based PI speed / yaw-rate loop on the nominal model",
+    ),
+    (
+        "nasmc",
+        "neural adaptive sliding-mode loop, paper Eqs. (63)-(72), boundary layer and sigma-modification",
+    ),
+];
 
 /// Sideslip observers by name.
 pub const OBSERVERS: &[(&str, &str)] = &[
@@ -485,12 +494,17 @@ fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
 impl Scenario {
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
-        // The paper's architecture (Fig. 2): AEKF sideslip observer (Eq. 25) feeding the guidance law.
+        // The paper's architecture (Fig. 2): AEKF sideslip observer (Eq. 25) feeding the guidance law,
+        // neural adaptive sliding-mode inner loop (Eqs. 63-72).
         let base = Scenario {
             duration: 370.0,
             observer: ObserverConfig {
                 kind: "aekf".into(),
                 ..ObserverConfig::default()
+            },
+            inner_loop: InnerLoopConfig {
+                kind: "nasmc".into(),
+                ..InnerLoopConfig::default()
             },
             ..Scenario::default()
         };
@@ -629,6 +643,7 @@ impl Scenario {
                 self.inner_loop.pi.validate()?;
                 Ok(Box::new(PiInnerLoop::new(self.inner_loop.pi, model)))
             }
+            "nasmc" => Ok(Box::new(NasmcInnerLoop::new(self.inner_loop.nasmc, model)?)),
             other => Err(unknown("inner_loop.kind", other, INNER_LOOPS)),
         }
     }

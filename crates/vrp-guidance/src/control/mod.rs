@@ -3,8 +3,10 @@
 //! Every loop implements [`InnerLoop`]; the simulator calls it at the inner-loop rate and saturates
 //! the result to the actuator limits before it reaches the plant.
 
+pub mod nasmc;
 pub mod pi;
 
+pub use nasmc::{NasmcInnerLoop, NasmcSettings, Switching};
 pub use pi::{PiGains, PiInnerLoop};
 
 use crate::model::{NominalModel, Tau};
