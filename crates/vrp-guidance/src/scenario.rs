@@ -5,14 +5,14 @@
 //! Angles in scenario files are in degrees where the field name ends in `_deg`; they are converted
 //! to radians once, here. Unknown fields are rejected.
 
-use crate::control::{InnerLoop, PiGains, PiInnerLoop};
+use crate::control::{InnerLoop, NasmcInnerLoop, NasmcSettings, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
 use crate::guidance::{
     AlosSettings, AoLos, AoLosSettings, Guidance, IlosSettings, InputBox, LosGuidance,
     LyapunovGains, LyapunovLaw, PlosSettings, Reference, VrpPi, VrpPiSettings,
 };
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
-use crate::observer::SideslipObserver;
+use crate::observer::{Aekf, AekfSettings, SideslipObserver};
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
 use crate::sim::{Rates, Simulation, SimulationParts};
 use crate::ConfigError;
@@ -426,6 +426,8 @@ pub struct InnerLoopConfig {
     pub kind: String,
     /// PI gains.
     pub pi: PiGains,
+    /// Neural adaptive sliding-mode settings (used when `kind = "nasmc"`).
+    pub nasmc: NasmcSettings,
 }
 
 impl Default for InnerLoopConfig {
@@ -433,6 +435,7 @@ impl Default for InnerLoopConfig {
         Self {
             kind: "pi".into(),
             pi: PiGains::default(),
+            nasmc: NasmcSettings::default(),
         }
     }
 }
@@ -443,12 +446,15 @@ impl Default for InnerLoopConfig {
 pub struct ObserverConfig {
     /// Observer name; see [`OBSERVERS`]. Default `none`.
     pub kind: String,
+    /// AEKF settings (used when `kind = "aekf"`).
+    pub aekf: AekfSettings,
 }
 
 impl Default for ObserverConfig {
     fn default() -> Self {
         Self {
             kind: "none".into(),
+            aekf: AekfSettings::default(),
         }
     }
 }
@@ -482,13 +488,25 @@ pub const GUIDANCE_LAWS: &[(&str, &str)] = &[
 ];
 
 /// Inner loops by name.
-pub const INNER_LOOPS: &[(&str, &str)] = &[(
-    "pi",
-    "model-based PI speed / yaw-rate loop on the nominal model",
-)];
+pub const INNER_LOOPS: &[(&str, &str)] = &[
+    (
+        "pi",
+        "model-based PI speed / yaw-rate loop on the nominal model",
+    ),
+    (
+        "nasmc",
+        "neural adaptive sliding-mode loop, paper Eqs. (63)-(72), boundary layer and sigma-modification",
+    ),
+];
 
 /// Sideslip observers by name.
-pub const OBSERVERS: &[(&str, &str)] = &[("none", "no observer: beta_hat = 0")];
+pub const OBSERVERS: &[(&str, &str)] = &[
+    ("none", "no observer: beta_hat = 0"),
+    (
+        "aekf",
+        "adaptive Kalman-like sideslip observer, paper Eq. (25), on the exact VRP kinematics",
+    ),
+];
 
 /// Built-in scenario presets by name, with a description.
 pub const PRESETS: &[(&str, &str)] = &[
@@ -511,8 +529,18 @@ fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
 impl Scenario {
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        // The paper's architecture (Fig. 2): AEKF sideslip observer (Eq. 25) feeding the guidance law,
+        // neural adaptive sliding-mode inner loop (Eqs. 63-72).
         let base = Scenario {
             duration: 370.0,
+            observer: ObserverConfig {
+                kind: "aekf".into(),
+                ..ObserverConfig::default()
+            },
+            inner_loop: InnerLoopConfig {
+                kind: "nasmc".into(),
+                ..InnerLoopConfig::default()
+            },
             ..Scenario::default()
         };
         match name {
@@ -667,6 +695,7 @@ impl Scenario {
                 self.inner_loop.pi.validate()?;
                 Ok(Box::new(PiInnerLoop::new(self.inner_loop.pi, model)))
             }
+            "nasmc" => Ok(Box::new(NasmcInnerLoop::new(self.inner_loop.nasmc, model)?)),
             other => Err(unknown("inner_loop.kind", other, INNER_LOOPS)),
         }
     }
@@ -675,6 +704,7 @@ impl Scenario {
     pub fn build_observer(&self) -> Result<Option<Box<dyn SideslipObserver>>, ConfigError> {
         match self.observer.kind.as_str() {
             "none" => Ok(None),
+            "aekf" => Ok(Some(Box::new(Aekf::new(self.observer.aekf)?))),
             other => Err(unknown("observer.kind", other, OBSERVERS)),
         }
     }
