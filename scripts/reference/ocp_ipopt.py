@@ -18,7 +18,8 @@ Problem (per stage k = 0..N-1, inputs piecewise constant, one RK4 step per delta
   CLF (paper-notes s7): g(chi, v) = x (u_h - u) + y E_x (r_h - r) <= 0 with (u_h, r_h) = clip(Eq. 43),
     "first": hard at k = 0; "all": hard at k = 0 and softened g_k <= s_k, s_k >= 0 for k >= 1; "off": none.
 
-Several starts per state (auxiliary-law rollout, steady input, zeros, two seeded random sequences); the best
+Several starts per state (auxiliary-law rollout, steady input, zeros; two more seeded random
+sequences for clf = all); the best
 objective is kept and every local minimum found is listed, so the Rust test compares against the better one.
 
 Usage: python3 scripts/reference/ocp_ipopt.py [--out PATH] [--quick]
@@ -144,7 +145,8 @@ class Ocp:
         out = [("aux", np.array(us))]
         out.append(("steady", np.tile([s["ud"], self.psid], (N, 1))))
         out.append(("zeros", np.tile([0.0, 0.0], (N, 1))))
-        for i in range(2):
+        # Random starts only where several local minima are expected (CLF at every stage, ocp-facts.md).
+        for i in range(2 if self.clf == "all" else 0):
             out.append((f"random{i}", np.column_stack([rng.uniform(s["u_min"], s["u_max"], N),
                                                        rng.uniform(s["r_min"], s["r_max"], N)])))
         return out
@@ -226,6 +228,8 @@ def main():
                              aux_start_cost=runs[0][1]["J"], clf_g0=g0,
                              solve_time_ms_aux_start=1e3 * runs[0][1]["time_s"]))
         result["cases"].append(dict(c, solutions=sols))
+        with open(a.out, "w") as f:  # written after every case so a partial run is usable
+            json.dump(result, f, indent=1)
         print(f"{c['cost_form']:9s} clf={c['clf']:5s} psid={c['psid_dot']:.4f} term={c['terminal_diag']}: "
               f"{sum(1 for x in sols if x['ok'])}/{len(sols)} ok, {n_multi} states with several local minima",
               flush=True)

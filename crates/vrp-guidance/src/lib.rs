@@ -15,6 +15,7 @@
 //! - [`path`]: reference paths
 //! - [`vrp`]: VRP errors and their derivatives
 //! - [`observer`], [`guidance`], [`control`]: the three controller parts
+//! - [`solver`]: the LNMPC optimal control problem and its PANOC solver
 //! - [`sim`]: the closed-loop engine and recorders
 //! - [`scenario`]: serialisable run descriptions, presets, builders
 
@@ -32,6 +33,7 @@ pub mod path;
 #[cfg(feature = "serde")]
 pub mod scenario;
 pub mod sim;
+pub mod solver;
 pub mod vrp;
 
 pub use error::ConfigError;

@@ -7,7 +7,8 @@
 
 use crate::control::{InnerLoop, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
-use crate::guidance::{Guidance, InputBox, LyapunovGains, LyapunovLaw, Reference};
+use crate::guidance::{Guidance, InputBox, LnmpcGuidance, LyapunovGains, LyapunovLaw, Reference};
+use crate::solver::LnmpcSettings;
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
 use crate::observer::SideslipObserver;
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
@@ -394,6 +395,8 @@ pub struct GuidanceConfig {
     pub law: String,
     /// Gains of the auxiliary law (43), also used as the LNMPC's CLF reference and fallback.
     pub lyapunov: LyapunovGains,
+    /// LNMPC settings (paper Eq. 39), used when `law = "lnmpc"`.
+    pub lnmpc: LnmpcSettings,
 }
 
 impl Default for GuidanceConfig {
@@ -401,6 +404,7 @@ impl Default for GuidanceConfig {
         Self {
             law: "lyapunov".into(),
             lyapunov: LyapunovGains::default(),
+            lnmpc: LnmpcSettings::default(),
         }
     }
 }
@@ -441,10 +445,16 @@ impl Default for ObserverConfig {
 }
 
 /// Guidance laws by the names scenario files and `--guidance` take, with a one-line description.
-pub const GUIDANCE_LAWS: &[(&str, &str)] = &[(
-    "lyapunov",
-    "auxiliary Lyapunov law, paper Eq. (43), clipped into the input box",
-)];
+pub const GUIDANCE_LAWS: &[(&str, &str)] = &[
+    (
+        "lyapunov",
+        "auxiliary Lyapunov law, paper Eq. (43), clipped into the input box",
+    ),
+    (
+        "lnmpc",
+        "Lyapunov-constrained NMPC, paper Eq. (39) (PANOC solver, falls back to Eq. 43)",
+    ),
+];
 
 /// Inner loops by name.
 pub const INNER_LOOPS: &[(&str, &str)] = &[(
@@ -476,8 +486,13 @@ fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
 impl Scenario {
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        // The paper's law: the LNMPC (Eq. 39) with its default settings.
         let base = Scenario {
             duration: 370.0,
+            guidance: GuidanceConfig {
+                law: "lnmpc".into(),
+                ..GuidanceConfig::default()
+            },
             ..Scenario::default()
         };
         match name {
@@ -602,6 +617,10 @@ impl Scenario {
             "lyapunov" => {
                 g.lyapunov.validate("guidance.lyapunov")?;
                 Ok(Box::new(LyapunovLaw { gains: g.lyapunov }))
+            }
+            "lnmpc" => {
+                g.lyapunov.validate("guidance.lyapunov")?;
+                Ok(Box::new(LnmpcGuidance::new(g.lnmpc.clone(), g.lyapunov)?))
             }
             other => Err(unknown("guidance.law", other, GUIDANCE_LAWS)),
         }

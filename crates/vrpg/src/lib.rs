@@ -4,4 +4,5 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod ocp;
 pub mod output;

@@ -34,6 +34,15 @@ enum Command {
         /// Preset name or TOML file.
         scenario: String,
     },
+    /// Solve the LNMPC optimal control problem (Eq. 39) at given states (JSON in, JSON out).
+    Ocp {
+        /// Input JSON: {"settings": {...}, "psid_dot": w, "states": [[x_e, y_e, psi_e], ...]}.
+        #[arg(long)]
+        input: PathBuf,
+        /// Output JSON (default: standard output).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -87,6 +96,18 @@ fn real_main() -> Result<()> {
                 "{file}: ok (scenario '{}', {} s, guidance {}, inner loop {})",
                 s.name, s.duration, s.guidance.law, s.inner_loop.kind
             );
+            Ok(())
+        }
+        Command::Ocp { input, output } => {
+            let text = std::fs::read_to_string(&input)
+                .with_context(|| format!("cannot read {}", input.display()))?;
+            let doc = vrpg::ocp::run_json(&text)?;
+            let body = serde_json::to_string_pretty(&doc)? + "\n";
+            match output {
+                Some(p) => std::fs::write(&p, body)
+                    .with_context(|| format!("cannot write {}", p.display()))?,
+                None => print!("{body}"),
+            }
             Ok(())
         }
         Command::Show { scenario } => {

@@ -3,12 +3,14 @@
 //! Every law implements [`Guidance`]. The simulator calls [`Guidance::step`] once per guidance period δ
 //! with a [`GuidanceContext`] holding the measurements, the path and the VRP errors.
 
+pub mod lnmpc;
 pub mod lyapunov;
 
 use crate::path::{Path, PathPoint};
 use crate::vrp::VrpErrors;
 use crate::ConfigError;
 
+pub use lnmpc::LnmpcGuidance;
 pub use lyapunov::{LyapunovGains, LyapunovLaw};
 
 /// The admissible set `𝒰` of the virtual input `v = [u, r]` (paper §5.1, (39d)).

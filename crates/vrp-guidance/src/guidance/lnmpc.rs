@@ -1,0 +1,243 @@
+//! The LNMPC guidance law (paper Eq. 39): a nonlinear MPC on the VRP error dynamics (36) with the
+//! control-Lyapunov constraint (39e) against the clipped auxiliary law (43). The OCP and its solver are in
+//! [`crate::solver`]; this module builds the problem from the guidance context, warm-starts, and falls
+//! back to the auxiliary law.
+//!
+//! Per guidance step:
+//! 1. `χ̂ = [x_e, y_e, ψ_e]` from the context (ψ_e already uses the observer's β̂, Eq. 21).
+//! 2. `ψ̇_d` along the horizon: ζ advances at `U_d` by Eq. (8) from the current ζ (RK4 per stage), and
+//!    stage k uses `γ̇_d = κ(ζ)·U_d` at the stage midpoint (β̂ held over the horizon, so ψ̇_d = γ̇_d).
+//!    Never frozen at the current instant (paper-notes §5).
+//! 3. Solve from the previous solution shifted by one stage (or cold from the auxiliary-law rollout).
+//! 4. Apply the first input — unless the solve failed numerically, ran past its time budget, or gave
+//!    a non-finite or out-of-box input: then the clipped auxiliary law (43) is applied, which satisfies
+//!    the CLF constraint by construction, and [`GuidanceReport::fallback`] is set (the simulator counts
+//!    it in [`crate::sim::RunSummary::fallbacks`]). `max-iterations` is not a failure: the returned
+//!    sequence is feasible (in the box, CLF satisfied) by construction of the solver.
+
+use super::{Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, LyapunovGains};
+use crate::math::rk4;
+use crate::solver::{
+    InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolveOutcome, SolverStatus,
+};
+use crate::ConfigError;
+
+/// The LNMPC guidance law.
+#[derive(Debug, Clone)]
+pub struct LnmpcGuidance {
+    solver: LnmpcSolver,
+    gains: LyapunovGains,
+    psid: Vec<f64>,
+    report: GuidanceReport,
+    last: Option<SolveOutcome>,
+    has_prediction: bool,
+}
+
+impl LnmpcGuidance {
+    /// A law with `settings` and the auxiliary-law gains `gains` (Eq. 43: CLF reference and fallback).
+    pub fn new(settings: LnmpcSettings, gains: LyapunovGains) -> Result<Self, ConfigError> {
+        gains.validate("guidance.lyapunov")?;
+        let n = settings.horizon_steps;
+        Ok(Self {
+            solver: LnmpcSolver::new(settings)?,
+            gains,
+            psid: vec![0.0; n],
+            report: GuidanceReport::default(),
+            last: None,
+            has_prediction: false,
+        })
+    }
+
+    /// The solver (settings, last input sequence, predicted states).
+    pub fn solver(&self) -> &LnmpcSolver {
+        &self.solver
+    }
+
+    /// The last solver outcome, if the last step reached the solver.
+    pub fn last_outcome(&self) -> Option<&SolveOutcome> {
+        self.last.as_ref()
+    }
+
+    /// `ψ̇_d` per stage along the horizon (step 2 of the module docs), into `out`.
+    pub fn psid_along_horizon(ctx: &GuidanceContext<'_>, dt: f64, out: &mut [f64]) {
+        let ud = ctx.reference.ud;
+        let path = ctx.path;
+        let mut f = |_t: f64, z: &[f64; 1]| [path.eval(z[0]).zeta_rate(ud)];
+        let mut zeta = [ctx.zeta];
+        for w in out.iter_mut() {
+            let mid = rk4(&mut f, 0.0, &zeta, 0.5 * dt);
+            *w = path.eval(mid[0]).gamma_rate(ud);
+            zeta = rk4(&mut f, 0.0, &zeta, dt);
+        }
+    }
+}
+
+impl Guidance for LnmpcGuidance {
+    fn name(&self) -> &'static str {
+        "lnmpc"
+    }
+
+    fn reset(&mut self) {
+        self.solver.reset();
+        self.report = GuidanceReport::default();
+        self.last = None;
+        self.has_prediction = false;
+    }
+
+    fn step(&mut self, ctx: &GuidanceContext<'_>) -> GuidanceCommand {
+        let e = &ctx.errors;
+        let (ud, ex, bx) = (ctx.reference.ud, ctx.reference.ex, ctx.input_box);
+        let dt = self.solver.settings().dt;
+        Self::psid_along_horizon(ctx, dt, &mut self.psid);
+        let prob = OcpProblem {
+            chi0: [e.x_e, e.y_e, e.psi_e],
+            psid_dot: &self.psid,
+            params: OcpParams {
+                ud,
+                ex,
+                input_box: bx,
+                gains: self.gains,
+            },
+        };
+        let guess = if self.solver.settings().warm_start {
+            InitialGuess::Shifted
+        } else {
+            InitialGuess::Auxiliary
+        };
+        let (u_h, r_h) = self.gains.clipped(e.x_e, e.y_e, e.psi_e, ud, ex, &bx);
+        let fallback = GuidanceCommand {
+            u_ref: u_h,
+            r_ref: r_h,
+        };
+        match self.solver.solve(&prob, guess) {
+            Ok(out) => {
+                let [u, r] = out.first_input;
+                let usable = matches!(
+                    out.status,
+                    SolverStatus::Converged | SolverStatus::MaxIterations
+                ) && u.is_finite()
+                    && r.is_finite()
+                    && u >= bx.u_min
+                    && u <= bx.u_max
+                    && r >= bx.r_min
+                    && r <= bx.r_max;
+                self.last = Some(out);
+                self.has_prediction = out.status != SolverStatus::NumericalFailure;
+                self.report = GuidanceReport {
+                    solve_time_us: Some(out.solve_time_us),
+                    iterations: Some(out.iterations),
+                    status: Some(out.status.code()),
+                    cost: Some(out.cost),
+                    clf_active: Some(out.clf_active),
+                    fallback: !usable,
+                    beta_estimate: None,
+                };
+                if usable {
+                    GuidanceCommand { u_ref: u, r_ref: r }
+                } else {
+                    fallback
+                }
+            }
+            Err(_) => {
+                // Bad input (non-finite errors): nothing to optimise; the auxiliary law passes the
+                // problem on, and the simulator's finiteness checks report it.
+                self.last = None;
+                self.has_prediction = false;
+                self.report = GuidanceReport {
+                    status: Some(SolverStatus::NumericalFailure.code()),
+                    fallback: true,
+                    ..GuidanceReport::default()
+                };
+                fallback
+            }
+        }
+    }
+
+    fn report(&self) -> GuidanceReport {
+        self.report
+    }
+
+    fn predicted_errors(&self) -> Option<&[[f64; 3]]> {
+        if self.has_prediction {
+            Some(self.solver.predicted_states())
+        } else {
+            None
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::Circle;
+    use crate::solver::FaultInjection;
+
+    #[test]
+    fn psid_along_horizon_is_curvature_times_speed_on_a_circle() {
+        let c = Circle::new([0.0, 0.0], 30.0).unwrap();
+        let point = crate::path::Path::eval(&c, 0.3);
+        let ctx = GuidanceContext {
+            t: 0.0,
+            dt: 0.1,
+            eta: [0.0; 3],
+            nu: [0.0; 3],
+            path: &c,
+            zeta: 0.3,
+            point,
+            reference: super::super::Reference::default(),
+            beta_hat: 0.0,
+            errors: Default::default(),
+            input_box: Default::default(),
+        };
+        let mut w = vec![0.0; 50];
+        LnmpcGuidance::psid_along_horizon(&ctx, 0.1, &mut w);
+        for v in w {
+            assert!((v - 0.5 / 30.0).abs() < 1e-12, "{v}");
+        }
+    }
+
+    #[test]
+    fn faults_trigger_the_counted_fallback() {
+        let c = Circle::new([0.0, 0.0], 30.0).unwrap();
+        let point = crate::path::Path::eval(&c, 0.0);
+        for fault in [
+            FaultInjection::NumericalFailure,
+            FaultInjection::TimeOut,
+            FaultInjection::NanOutput,
+        ] {
+            let s = LnmpcSettings {
+                fault,
+                fault_every: 2,
+                horizon_steps: 10,
+                ..Default::default()
+            };
+            let mut g = LnmpcGuidance::new(s, LyapunovGains::default()).unwrap();
+            let errors = crate::vrp::VrpErrors {
+                x_e: 2.0,
+                y_e: -1.0,
+                psi_e: 0.4,
+                ..Default::default()
+            };
+            let ctx = GuidanceContext {
+                t: 0.0,
+                dt: 0.1,
+                eta: [0.0; 3],
+                nu: [0.0; 3],
+                path: &c,
+                zeta: 0.0,
+                point,
+                reference: super::super::Reference::default(),
+                beta_hat: 0.0,
+                errors,
+                input_box: Default::default(),
+            };
+            let h = LyapunovGains::default().clipped(2.0, -1.0, 0.4, 0.5, 0.8, &Default::default());
+            let c1 = g.step(&ctx);
+            assert!(!g.report().fallback, "{fault:?}: first solve is clean");
+            let c2 = g.step(&ctx);
+            assert!(g.report().fallback, "{fault:?}: second solve is faulted");
+            assert_eq!((c2.u_ref, c2.r_ref), h, "{fault:?}: fallback is the clipped law");
+            assert!(c1.u_ref.is_finite());
+        }
+    }
+}

@@ -1,0 +1,290 @@
+//! The LNMPC optimal control problem (paper Eq. 39 on the error dynamics Eq. 36) and its solver.
+//!
+//! # The problem
+//! State `χ = [x_e, y_e, ψ_e]`, input `v = [u, r]`, `N` stages of length δ, inputs piecewise constant,
+//! one classical RK4 step per stage ([`ocp`]):
+//!
+//! ```text
+//! ẋ_e =  r y_e + U_d cos ψ_e − u                                   (36a, with U ≈ u, Remark 7)
+//! ẏ_e = −r x_e + U_d sin ψ_e − E_x r                               (36b)
+//! ψ̇_e = ψ̇_d(τ) − r                                                 (36c)
+//! J   = Σ_{k=0}^{N−1} δ (χ_kᵀ Q χ_k + (v_k − v_ref,k)ᵀ R (v_k − v_ref,k)) + χ_Nᵀ P χ_N     (39a)
+//! v_k ∈ 𝒰 = [u_min, u_max] × [r_min, r_max]                        (39d)
+//! g(χ, v) = x_e (u_h − u) + y_e E_x (r_h − r) ≤ 0                  (39e, paper-notes §7)
+//! ```
+//!
+//! `ψ̇_d(τ)` is given per stage (the caller evaluates the path with ζ advancing at `U_d`, Eq. 8);
+//! β̂ is held over the horizon. `v_ref = 0` for [`CostForm::Paper`] and `[U_d, ψ̇_d,k]` for
+//! [`CostForm::Deviation`]. `(u_h, r_h)` is the auxiliary law (43) clipped into the box
+//! ([`crate::guidance::LyapunovGains::clipped`]); `g ≤ 0` says `V̇₁(χ, v) ≤ V̇₁(χ, h(χ))` for
+//! `V₁ = ½(x_e² + y_e²)` (Eq. 40). At stage 0 it is linear in `(u₀, r₀)` and `h(χ̂)` satisfies it, so the
+//! problem is always feasible ([`ClfMode::First`], the default). [`ClfMode::All`] imposes it at every
+//! stage; there `χ_k` depends on the inputs and `h` is clipped, so the constraint is non-smooth and
+//! non-convex: it is **softened** for `k ≥ 1` by the penalty `δ·ρ·max(0, g_k)²` (`ρ` =
+//! [`LnmpcSettings::clf_soft_weight`]) and kept hard at `k = 0`. Experimental (ocp-facts.md: IPOPT finds
+//! distinct local minima in about one state in five).
+//!
+//! # The solver: PANOC on the single-shooting problem ([`panoc`])
+//! The decision variable is the input sequence `U ∈ ℝ^{2N}`; the states are eliminated by the forward
+//! RK4 rollout, the gradient `∇J(U)` is exact (RK4 sensitivities and one adjoint sweep, O(N)). The
+//! feasible set is a product of 2-D sets: the box for `k ≥ 1` and box ∩ CLF half-plane at `k = 0`, whose
+//! Euclidean projection is exact and cheap. That is the setting of PANOC (Stella, Themelis, Sopasakis &
+//! Patrinos 2017, "A simple and efficient algorithm for nonlinear model predictive control", CDC;
+//! Sopasakis, Fresk & Patrinos 2020, OpEn): projected-gradient steps globalised by the
+//! forward–backward envelope, accelerated by L-BFGS directions. Why this and not the alternatives
+//! (measured facts in `docs/solver.md`):
+//! - Gauss–Newton SQP converges slowly far from the path (≈ 130 iterations at |x_e|, |y_e| ≈ 10 m):
+//!   the bilinear `r·x_e`, `r·y_e` terms dominate the small input weight, so the GN Hessian is poor.
+//!   PANOC needs no Hessian, and L-BFGS captures the curvature it does see.
+//! - The CLF binds almost always far from the path, with three active constraints on two variables
+//!   (degenerate multipliers). A projection handles that exactly; an interior-point QP struggles with
+//!   degenerate vertices.
+//! - One iteration is one forward + one adjoint pass (≈ a few µs for N = 50), so a real-time
+//!   iteration mode ([`SolverMode::Rti`]: a fixed, small number of iterations from the shifted warm
+//!   start) is cheap, and the iterate is always feasible: every returned input lies in the box and
+//!   satisfies the stage-0 CLF constraint *by construction*, whatever the iteration count.
+//! - optimization_engine (the maintained PANOC crate) was measured at 0.35 ms median but 1.4 ms p90
+//!   warm (ocp-facts.md), too close to the 2 ms p99 bar and with a generic, allocation-per-call
+//!   interface; the kernel here is the same algorithm specialised to nx = 3, nu = 2 with the
+//!   workspace allocated once.
+//!
+//! Status ([`SolverStatus`]) is kept apart from errors ([`OcpError`], bad input only).
+
+pub mod ocp;
+pub mod panoc;
+
+pub use ocp::{OcpParams, OcpProblem};
+pub use panoc::{InitialGuess, LnmpcSolver, SolveOutcome};
+
+use crate::ConfigError;
+use thiserror::Error;
+
+/// Which input the control-effort term penalises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum CostForm {
+    /// Raw input `‖v‖²_R` (paper Eq. 39a; the paper preset).
+    #[default]
+    Paper,
+    /// Deviation from the steady input, `‖v − [U_d, ψ̇_d]‖²_R` (paper-notes §7).
+    Deviation,
+}
+
+/// Where the CLF constraint (39e) is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum ClfMode {
+    /// At the first stage only, hard (default; Lyapunov-based MPC, "CLF-0" of Grandia et al. 2020).
+    #[default]
+    First,
+    /// Hard at stage 0 and softened (quadratic penalty) at every later stage. Experimental.
+    All,
+    /// No CLF constraint.
+    Off,
+}
+
+/// Converged (iterate to tolerance) or real-time iteration (a fixed number of iterations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum SolverMode {
+    /// Iterate until the fixed-point residual is below [`LnmpcSettings::tolerance`] (or the limits hit).
+    #[default]
+    Converged,
+    /// [`LnmpcSettings::rti_iterations`] PANOC iterations from the warm start, no convergence test.
+    Rti,
+}
+
+/// Fault injection, a **test hook**: makes the solver report a failure so that tests (and reliability
+/// studies) can check that the guidance law applies and counts its fallback. Never set in normal use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum FaultInjection {
+    /// No fault (default).
+    #[default]
+    None,
+    /// Report [`SolverStatus::NumericalFailure`].
+    NumericalFailure,
+    /// Report [`SolverStatus::TimeOut`].
+    TimeOut,
+    /// Return a NaN first input with status converged (the law must catch it).
+    NanOutput,
+}
+
+/// Settings of the LNMPC (the `[guidance.lnmpc]` section of a scenario file).
+///
+/// The problem data that other sections own (input box, `U_d`, `E_x`, the gains `k₁`, `k₂` of Eq. 43)
+/// come in through [`OcpParams`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct LnmpcSettings {
+    /// Cost form. Default `paper`.
+    pub cost_form: CostForm,
+    /// CLF constraint placement. Default `first`.
+    pub clf: ClfMode,
+    /// Horizon length N (stages), in [1, 1000]. Default 50 (T_p = 5 s, paper §6.1).
+    pub horizon_steps: usize,
+    /// Prediction step δ (s), in (0, 10]. Default 0.1 (paper §6.1). The warm start shifts by one stage
+    /// per guidance step, which matches when δ equals the guidance period.
+    pub dt: f64,
+    /// Diagonal of Q (weights of x_e, y_e, ψ_e), each ≥ 0. Default [5, 5, 8] (paper §6.1).
+    pub q_diag: [f64; 3],
+    /// Diagonal of R (weights of u, r), each > 0. Default [1.2, 1.2] (paper §6.1).
+    pub r_diag: [f64; 2],
+    /// Diagonal of the terminal weight P (not δ-weighted), each ≥ 0; none by default (the paper
+    /// mentions P and never gives it).
+    pub terminal_diag: Option<[f64; 3]>,
+    /// Penalty weight ρ of the softened CLF constraint at stages k ≥ 1 (`clf = "all"` only), > 0.
+    /// Default 1000.
+    pub clf_soft_weight: f64,
+    /// Converged or RTI. Default `converged`.
+    pub mode: SolverMode,
+    /// Termination tolerance on the fixed-point residual `‖U − Π(U − γ∇J)‖∞ / γ` (the projected
+    /// gradient, units of J per unit input), in (0, 1]. Default 1e-6.
+    pub tolerance: f64,
+    /// Iteration limit in `converged` mode, in [1, 100000]. Default 500.
+    pub max_iterations: u32,
+    /// Iterations per step in `rti` mode, in [1, 1000]. Default 3.
+    pub rti_iterations: u32,
+    /// Wall-time budget per solve (µs), > 0; past it the solve stops with `TimeOut` and the guidance
+    /// law falls back to the auxiliary law. Default 20000 (20 % of δ = 0.1 s).
+    pub time_budget_us: f64,
+    /// Warm start from the shifted previous solution (else cold start from the auxiliary-law
+    /// rollout every step). Default true.
+    pub warm_start: bool,
+    /// L-BFGS memory, in [1, 100]. Default 10.
+    pub lbfgs_memory: usize,
+    /// Test hook: inject a solver fault every `fault_every` steps. Default none.
+    pub fault: FaultInjection,
+    /// Period (in solves, ≥ 1) of the injected fault. Default 1 (every solve).
+    pub fault_every: u32,
+}
+
+impl Default for LnmpcSettings {
+    fn default() -> Self {
+        Self {
+            cost_form: CostForm::Paper,
+            clf: ClfMode::First,
+            horizon_steps: 50,
+            dt: 0.1,
+            q_diag: [5.0, 5.0, 8.0],
+            r_diag: [1.2, 1.2],
+            terminal_diag: None,
+            clf_soft_weight: 1000.0,
+            mode: SolverMode::Converged,
+            tolerance: 1e-6,
+            max_iterations: 500,
+            rti_iterations: 3,
+            time_budget_us: 20_000.0,
+            warm_start: true,
+            lbfgs_memory: 10,
+            fault: FaultInjection::None,
+            fault_every: 1,
+        }
+    }
+}
+
+impl LnmpcSettings {
+    /// Check every field; the error names the field (`guidance.lnmpc.*`) and its range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let f = |n: &str| format!("guidance.lnmpc.{n}");
+        ConfigError::require_in_range(&f("horizon_steps"), self.horizon_steps as f64, 1.0, 1000.0)?;
+        ConfigError::require_in_range(&f("dt"), self.dt, f64::MIN_POSITIVE, 10.0)?;
+        for (i, q) in self.q_diag.iter().enumerate() {
+            ConfigError::require_in_range(&f(&format!("q_diag[{i}]")), *q, 0.0, 1e12)?;
+        }
+        for (i, r) in self.r_diag.iter().enumerate() {
+            if !(r.is_finite() && *r > 0.0 && *r <= 1e12) {
+                return Err(ConfigError::OutOfRange {
+                    field: f(&format!("r_diag[{i}]")),
+                    value: *r,
+                    allowed: "(0, 1e12]".into(),
+                });
+            }
+        }
+        if let Some(p) = self.terminal_diag {
+            for (i, v) in p.iter().enumerate() {
+                ConfigError::require_in_range(&f(&format!("terminal_diag[{i}]")), *v, 0.0, 1e12)?;
+            }
+        }
+        ConfigError::require_in_range(&f("clf_soft_weight"), self.clf_soft_weight, 1e-12, 1e12)?;
+        ConfigError::require_in_range(&f("tolerance"), self.tolerance, 1e-15, 1.0)?;
+        ConfigError::require_in_range(&f("max_iterations"), self.max_iterations as f64, 1.0, 1e5)?;
+        ConfigError::require_in_range(&f("rti_iterations"), self.rti_iterations as f64, 1.0, 1e3)?;
+        ConfigError::require_in_range(&f("time_budget_us"), self.time_budget_us, 1e-3, 1e12)?;
+        ConfigError::require_in_range(&f("lbfgs_memory"), self.lbfgs_memory as f64, 1.0, 100.0)?;
+        ConfigError::require_in_range(&f("fault_every"), self.fault_every as f64, 1.0, 1e12)?;
+        Ok(())
+    }
+}
+
+/// How a solve ended. Not an error: every status comes with a feasible input sequence (in the box,
+/// stage-0 CLF satisfied) except `NumericalFailure`, whose inputs must not be used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum SolverStatus {
+    /// Fixed-point residual below the tolerance.
+    #[default]
+    Converged,
+    /// Iteration limit reached (in `rti` mode: the fixed iteration count, the normal outcome).
+    MaxIterations,
+    /// Wall-time budget exceeded.
+    TimeOut,
+    /// A non-finite value appeared (cost, gradient or step size).
+    NumericalFailure,
+}
+
+impl SolverStatus {
+    /// The code stored in [`crate::guidance::GuidanceReport::status`]: 0 converged, 1 max-iterations,
+    /// 2 time-out, 3 numerical failure.
+    pub fn code(self) -> u8 {
+        match self {
+            SolverStatus::Converged => 0,
+            SolverStatus::MaxIterations => 1,
+            SolverStatus::TimeOut => 2,
+            SolverStatus::NumericalFailure => 3,
+        }
+    }
+
+    /// Lower-case name as in JSON output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverStatus::Converged => "converged",
+            SolverStatus::MaxIterations => "max-iterations",
+            SolverStatus::TimeOut => "time-out",
+            SolverStatus::NumericalFailure => "numerical-failure",
+        }
+    }
+}
+
+/// Bad input to a solve (not a solver outcome).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum OcpError {
+    /// The initial state is not finite.
+    #[error("initial state {0:?} is not finite")]
+    NonFiniteState([f64; 3]),
+    /// The ψ̇_d slice has the wrong length or a non-finite entry.
+    #[error("psid_dot: expected {expected} finite values (one per stage), got {got}")]
+    BadPsidDot {
+        /// N.
+        expected: usize,
+        /// Length given (or index of the first non-finite value).
+        got: usize,
+    },
+    /// A given initial guess has the wrong length or non-finite entries.
+    #[error("initial guess: expected {expected} finite inputs, got {got}")]
+    BadGuess {
+        /// N.
+        expected: usize,
+        /// Length given.
+        got: usize,
+    },
+    /// Problem parameters out of range.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}

@@ -1,0 +1,497 @@
+//! The discretised OCP of the module docs: RK4 stage map with its sensitivities, the objective and its
+//! exact gradient (adjoint sweep), the CLF function `g`, and the exact projection onto the feasible set.
+
+use super::{ClfMode, CostForm, LnmpcSettings, OcpError};
+use crate::guidance::{InputBox, LyapunovGains};
+use crate::math::{rk4, sat};
+use crate::ConfigError;
+
+/// Problem data owned by other parts of a scenario: path speed, VRP offset, input box, Eq. (43) gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OcpParams {
+    /// Path speed `U_d` (m/s) > 0.
+    pub ud: f64,
+    /// VRP offset `E_x` (m) > 0.
+    pub ex: f64,
+    /// Admissible inputs 𝒰 (39d).
+    pub input_box: InputBox,
+    /// Gains `k₁`, `k₂` of the auxiliary law (43): the CLF reference.
+    pub gains: LyapunovGains,
+}
+
+impl Default for OcpParams {
+    fn default() -> Self {
+        Self {
+            ud: 0.5,
+            ex: 0.8,
+            input_box: InputBox::default(),
+            gains: LyapunovGains::default(),
+        }
+    }
+}
+
+impl OcpParams {
+    /// All finite, `U_d, E_x, k₁, k₂ > 0`, non-empty box.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        crate::guidance::Reference {
+            ud: self.ud,
+            ex: self.ex,
+        }
+        .validate()?;
+        self.input_box.validate()?;
+        self.gains.validate("guidance.lyapunov")
+    }
+}
+
+/// One OCP instance: initial state `χ̂` and the per-stage `ψ̇_d`.
+#[derive(Debug, Clone, Copy)]
+pub struct OcpProblem<'a> {
+    /// `χ̂ = [x_e, y_e, ψ_e]` (m, m, rad), (39c).
+    pub chi0: [f64; 3],
+    /// `ψ̇_d` on each stage k = 0..N−1 (rad/s): the path's `γ̇_d = κ(ζ_k)·U_d` with ζ advanced at `U_d`
+    /// by Eq. (8) (β̂ held). Length N.
+    pub psid_dot: &'a [f64],
+    /// The other problem data.
+    pub params: OcpParams,
+}
+
+impl OcpProblem<'_> {
+    /// Finite state and ψ̇_d, right length, valid parameters.
+    pub fn check(&self, n: usize) -> Result<(), OcpError> {
+        if !self.chi0.iter().all(|v| v.is_finite()) {
+            return Err(OcpError::NonFiniteState(self.chi0));
+        }
+        if self.psid_dot.len() != n || !self.psid_dot.iter().all(|v| v.is_finite()) {
+            return Err(OcpError::BadPsidDot {
+                expected: n,
+                got: self.psid_dot.len(),
+            });
+        }
+        // Cheap test first: `validate` formats field names (allocates), so it runs only to build the
+        // error message.
+        let p = &self.params;
+        let b = &p.input_box;
+        let ok = p.ud > 0.0
+            && p.ud <= 10.0
+            && p.ex > 0.0
+            && p.ex <= 100.0
+            && p.gains.k1 > 0.0
+            && p.gains.k2 > 0.0
+            && p.gains.k1.is_finite()
+            && p.gains.k2.is_finite()
+            && b.u_min.is_finite()
+            && b.u_max.is_finite()
+            && b.r_min.is_finite()
+            && b.r_max.is_finite()
+            && b.u_min < b.u_max
+            && b.r_min < b.r_max;
+        if !ok {
+            self.params.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// Right-hand side of (36) with `U ≈ u` (Remark 7): `χ̇ = f(χ, v; ψ̇_d)`.
+#[inline]
+pub fn error_dynamics(chi: &[f64; 3], v: [f64; 2], psid_dot: f64, ud: f64, ex: f64) -> [f64; 3] {
+    let (s, c) = chi[2].sin_cos();
+    let (u, r) = (v[0], v[1]);
+    [
+        r * chi[1] + ud * c - u,
+        -r * chi[0] + ud * s - ex * r,
+        psid_dot - r,
+    ]
+}
+
+/// One RK4 step of (36) over `h` with the input held: `χ_{k+1} = F(χ_k, v_k)`.
+#[inline]
+pub fn stage_map(chi: &[f64; 3], v: [f64; 2], psid_dot: f64, h: f64, p: &OcpParams) -> [f64; 3] {
+    rk4(
+        &mut |_t, x: &[f64; 3]| error_dynamics(x, v, psid_dot, p.ud, p.ex),
+        0.0,
+        chi,
+        h,
+    )
+}
+
+/// One RK4 step with the sensitivities `[A | B] = ∂F/∂(χ, v)` (3×5, row-major).
+///
+/// RK4 applied to the state augmented by its variational equation `Ṡ = f_χ S + f_v E`, `S(0) = [I | 0]`,
+/// gives exactly the derivative of the RK4 map (explicit Runge–Kutta methods commute with
+/// linearisation; Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6), so the gradient below is the
+/// exact gradient of the discrete objective, not an approximation of the continuous one.
+pub fn stage_map_sens(
+    chi: &[f64; 3],
+    v: [f64; 2],
+    psid_dot: f64,
+    h: f64,
+    p: &OcpParams,
+) -> ([f64; 3], [f64; 15]) {
+    let mut x0 = [0.0; 18];
+    x0[..3].copy_from_slice(chi);
+    // S = [I | 0], row-major 3×5 at offset 3.
+    x0[3] = 1.0;
+    x0[3 + 5 + 1] = 1.0;
+    x0[3 + 10 + 2] = 1.0;
+    let (ud, ex) = (p.ud, p.ex);
+    let (u, r) = (v[0], v[1]);
+    let x1 = rk4(
+        &mut |_t, x: &[f64; 18]| {
+            let (s, c) = x[2].sin_cos();
+            let mut d = [0.0; 18];
+            d[0] = r * x[1] + ud * c - u;
+            d[1] = -r * x[0] + ud * s - ex * r;
+            d[2] = psid_dot - r;
+            // f_χ = [[0, r, −U_d sin ψ], [−r, 0, U_d cos ψ], [0, 0, 0]],
+            // f_v = [[−1, y], [0, −x − E_x], [0, −1]].
+            for j in 0..5 {
+                let (s0, s1, s2) = (x[3 + j], x[8 + j], x[13 + j]);
+                d[3 + j] = r * s1 - ud * s * s2;
+                d[8 + j] = -r * s0 + ud * c * s2;
+            }
+            d[3 + 3] -= 1.0;
+            d[3 + 4] += x[1];
+            d[8 + 4] -= x[0] + ex;
+            d[13 + 4] = -1.0;
+            d
+        },
+        0.0,
+        &x0,
+        h,
+    );
+    let mut s = [0.0; 15];
+    s.copy_from_slice(&x1[3..]);
+    ([x1[0], x1[1], x1[2]], s)
+}
+
+/// The CLF function `g(χ, v) = x_e(u_h − u) + y_e E_x (r_h − r)` (≤ 0 required; paper-notes §7) and its
+/// gradient `[∂g/∂χ (3), ∂g/∂v (2)]`. `(u_h, r_h)` is Eq. (43) clipped into the box; where a component
+/// is clipped its derivative is 0 (the one-sided choice; `g` is not differentiable on the kinks).
+pub fn clf_g(chi: &[f64; 3], v: [f64; 2], p: &OcpParams) -> (f64, [f64; 5]) {
+    let (x, y, psi) = (chi[0], chi[1], chi[2]);
+    let (s, c) = psi.sin_cos();
+    let k = &p.gains;
+    let b = &p.input_box;
+    // Eq. (43) as in LyapunovGains::clipped, unclipped values kept for the derivative.
+    let u_raw = p.ud * c + k.k1 * x;
+    let r_raw = (p.ud * s + k.k2 * y) / p.ex;
+    let uh = sat(u_raw, b.u_min, b.u_max);
+    let rh = sat(r_raw, b.r_min, b.r_max);
+    let u_in = (u_raw > b.u_min && u_raw < b.u_max) as u8 as f64;
+    let r_in = (r_raw > b.r_min && r_raw < b.r_max) as u8 as f64;
+    let g = x * (uh - v[0]) + y * p.ex * (rh - v[1]);
+    let grad = [
+        (uh - v[0]) + x * k.k1 * u_in,
+        p.ex * (rh - v[1]) + y * k.k2 * r_in,
+        -x * p.ud * s * u_in + y * p.ud * c * r_in,
+        -x,
+        -y * p.ex,
+    ];
+    (g, grad)
+}
+
+/// The stage-0 CLF constraint as a half-plane `a·v ≤ b` in `(u₀, r₀)`: `a = [−x_e, −E_x y_e]`,
+/// `b = a·h(χ̂)`.
+pub fn clf_halfplane(chi0: &[f64; 3], p: &OcpParams) -> ([f64; 2], f64) {
+    let (uh, rh) = p
+        .gains
+        .clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, &p.input_box);
+    let a = [-chi0[0], -p.ex * chi0[1]];
+    (a, a[0] * uh + a[1] * rh)
+}
+
+/// Euclidean projection of `v` onto `box ∩ {a·w ≤ b}` (2-D), assuming the set is non-empty.
+///
+/// If the box projection satisfies the half-plane it is the answer; otherwise the projection lies on
+/// the line `a·w = b` (a projection onto an intersection of convex sets that is not the projection onto
+/// the first set lies on the boundary of the second), i.e. on the segment line ∩ box, where it is a 1-D
+/// clamp. The result is clipped into the box once more so the box holds exactly.
+pub fn project_stage0(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> [f64; 2] {
+    let (cu, cr) = bx.clip(v[0], v[1]);
+    let aa = a[0] * a[0] + a[1] * a[1];
+    if aa == 0.0 || a[0] * cu + a[1] * cr <= b {
+        return [cu, cr];
+    }
+    // Line point closest to the origin and direction along the line.
+    let p0 = [a[0] * b / aa, a[1] * b / aa];
+    let d = [-a[1], a[0]];
+    let dd = aa;
+    let mut t = (d[0] * (v[0] - p0[0]) + d[1] * (v[1] - p0[1])) / dd;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (i, (mn, mx)) in [(bx.u_min, bx.u_max), (bx.r_min, bx.r_max)]
+        .into_iter()
+        .enumerate()
+    {
+        if d[i] != 0.0 {
+            let t1 = (mn - p0[i]) / d[i];
+            let t2 = (mx - p0[i]) / d[i];
+            lo = lo.max(t1.min(t2));
+            hi = hi.min(t1.max(t2));
+        }
+    }
+    if lo > hi {
+        // Only by rounding (the set contains h(χ̂)): take the midpoint.
+        let m = 0.5 * (lo + hi);
+        lo = m;
+        hi = m;
+    }
+    t = sat(t, lo, hi);
+    let w = [p0[0] + t * d[0], p0[1] + t * d[1]];
+    let (wu, wr) = bx.clip(w[0], w[1]);
+    [wu, wr]
+}
+
+/// Weights and options of the objective, taken from [`LnmpcSettings`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Objective {
+    /// N.
+    pub n: usize,
+    /// δ (s).
+    pub dt: f64,
+    /// diag Q.
+    pub q: [f64; 3],
+    /// diag R.
+    pub r: [f64; 2],
+    /// diag P (zeros if none).
+    pub p: [f64; 3],
+    /// Cost form.
+    pub form: CostForm,
+    /// CLF placement.
+    pub clf: ClfMode,
+    /// ρ of the softened CLF (clf = all).
+    pub rho: f64,
+}
+
+impl Objective {
+    /// From the settings.
+    pub fn new(s: &LnmpcSettings) -> Self {
+        Self {
+            n: s.horizon_steps,
+            dt: s.dt,
+            q: s.q_diag,
+            r: s.r_diag,
+            p: s.terminal_diag.unwrap_or([0.0; 3]),
+            form: s.cost_form,
+            clf: s.clf,
+            rho: s.clf_soft_weight,
+        }
+    }
+
+    #[inline]
+    fn vref(&self, w: f64, p: &OcpParams) -> [f64; 2] {
+        match self.form {
+            CostForm::Paper => [0.0, 0.0],
+            CostForm::Deviation => [p.ud, w],
+        }
+    }
+
+    #[inline]
+    fn stage_cost(&self, chi: &[f64; 3], v: [f64; 2], w: f64, p: &OcpParams) -> f64 {
+        let vr = self.vref(w, p);
+        let (du, dr) = (v[0] - vr[0], v[1] - vr[1]);
+        self.dt
+            * (self.q[0] * chi[0] * chi[0]
+                + self.q[1] * chi[1] * chi[1]
+                + self.q[2] * chi[2] * chi[2]
+                + self.r[0] * du * du
+                + self.r[1] * dr * dr)
+    }
+
+    #[inline]
+    fn terminal(&self, chi: &[f64; 3]) -> f64 {
+        self.p[0] * chi[0] * chi[0] + self.p[1] * chi[1] * chi[1] + self.p[2] * chi[2] * chi[2]
+    }
+
+    /// `J(U)` (flat `U = [u₀, r₀, u₁, …]`), filling the predicted states (length N + 1).
+    pub fn cost(&self, u: &[f64], prob: &OcpProblem<'_>, states: &mut [[f64; 3]]) -> f64 {
+        let p = &prob.params;
+        let mut chi = prob.chi0;
+        states[0] = chi;
+        let mut j = 0.0;
+        for k in 0..self.n {
+            let v = [u[2 * k], u[2 * k + 1]];
+            let w = prob.psid_dot[k];
+            j += self.stage_cost(&chi, v, w, p);
+            if k >= 1 && self.clf == ClfMode::All {
+                let g = clf_g(&chi, v, p).0;
+                if g > 0.0 {
+                    j += self.dt * self.rho * g * g;
+                }
+            }
+            chi = stage_map(&chi, v, w, self.dt, p);
+            states[k + 1] = chi;
+        }
+        j + self.terminal(&chi)
+    }
+
+    /// `J(U)` and its exact gradient into `grad` (length 2N), using `states` (N + 1) and `sens` (N) as
+    /// scratch. Forward rollout with RK4 sensitivities, then the adjoint sweep
+    /// `λ_N = 2Pχ_N`, `λ_k = ∂ℓ_k/∂χ_k + A_kᵀλ_{k+1}`, `∇_{v_k}J = ∂ℓ_k/∂v_k + B_kᵀλ_{k+1}`.
+    pub fn cost_grad(
+        &self,
+        u: &[f64],
+        prob: &OcpProblem<'_>,
+        states: &mut [[f64; 3]],
+        sens: &mut [[f64; 15]],
+        grad: &mut [f64],
+    ) -> f64 {
+        let p = &prob.params;
+        let mut chi = prob.chi0;
+        states[0] = chi;
+        let mut j = 0.0;
+        for k in 0..self.n {
+            let v = [u[2 * k], u[2 * k + 1]];
+            let w = prob.psid_dot[k];
+            j += self.stage_cost(&chi, v, w, p);
+            if k >= 1 && self.clf == ClfMode::All {
+                let g = clf_g(&chi, v, p).0;
+                if g > 0.0 {
+                    j += self.dt * self.rho * g * g;
+                }
+            }
+            let (next, s) = stage_map_sens(&chi, v, w, self.dt, p);
+            sens[k] = s;
+            chi = next;
+            states[k + 1] = chi;
+        }
+        j += self.terminal(&chi);
+        let mut lam = [
+            2.0 * self.p[0] * chi[0],
+            2.0 * self.p[1] * chi[1],
+            2.0 * self.p[2] * chi[2],
+        ];
+        for k in (0..self.n).rev() {
+            let s = &sens[k];
+            let x = states[k];
+            let v = [u[2 * k], u[2 * k + 1]];
+            let vr = self.vref(prob.psid_dot[k], p);
+            // Bᵀλ: columns 3, 4 of the 3×5 sensitivity.
+            let mut gu = 2.0 * self.dt * self.r[0] * (v[0] - vr[0])
+                + s[3] * lam[0]
+                + s[8] * lam[1]
+                + s[13] * lam[2];
+            let mut gr = 2.0 * self.dt * self.r[1] * (v[1] - vr[1])
+                + s[4] * lam[0]
+                + s[9] * lam[1]
+                + s[14] * lam[2];
+            let mut nl = [0.0; 3];
+            for (i, nli) in nl.iter_mut().enumerate() {
+                *nli = 2.0 * self.dt * self.q[i] * x[i]
+                    + s[i] * lam[0]
+                    + s[5 + i] * lam[1]
+                    + s[10 + i] * lam[2];
+            }
+            if k >= 1 && self.clf == ClfMode::All {
+                let (g, dg) = clf_g(&x, v, p);
+                if g > 0.0 {
+                    let c = 2.0 * self.dt * self.rho * g;
+                    for i in 0..3 {
+                        nl[i] += c * dg[i];
+                    }
+                    gu += c * dg[3];
+                    gr += c * dg[4];
+                }
+            }
+            grad[2 * k] = gu;
+            grad[2 * k + 1] = gr;
+            lam = nl;
+        }
+        j
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Rng;
+
+    fn problem(psid: &[f64]) -> OcpProblem<'_> {
+        OcpProblem {
+            chi0: [3.0, -2.0, 0.7],
+            psid_dot: psid,
+            params: OcpParams::default(),
+        }
+    }
+
+    #[test]
+    fn gradient_matches_central_differences_for_every_option() {
+        // Independent check of the adjoint: central differences of J itself (error O(h²)).
+        let n = 12;
+        let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.001 * k as f64).collect();
+        let mut rng = Rng::new(3);
+        for form in [CostForm::Paper, CostForm::Deviation] {
+            for clf in [ClfMode::First, ClfMode::All, ClfMode::Off] {
+                let s = LnmpcSettings {
+                    horizon_steps: n,
+                    cost_form: form,
+                    clf,
+                    terminal_diag: Some([1.0, 2.0, 3.0]),
+                    clf_soft_weight: 10.0,
+                    ..Default::default()
+                };
+                let obj = Objective::new(&s);
+                let prob = problem(&psid);
+                let u: Vec<f64> = (0..2 * n)
+                    .map(|i| {
+                        if i % 2 == 0 {
+                            rng.uniform_in(0.0, 1.0)
+                        } else {
+                            rng.uniform_in(-0.2, 0.2)
+                        }
+                    })
+                    .collect();
+                let mut st = vec![[0.0; 3]; n + 1];
+                let mut se = vec![[0.0; 15]; n];
+                let mut g = vec![0.0; 2 * n];
+                obj.cost_grad(&u, &prob, &mut st, &mut se, &mut g);
+                for i in 0..2 * n {
+                    let h = 1e-6;
+                    let mut up = u.clone();
+                    up[i] += h;
+                    let mut um = u.clone();
+                    um[i] -= h;
+                    let fd = (obj.cost(&up, &prob, &mut st) - obj.cost(&um, &prob, &mut st))
+                        / (2.0 * h);
+                    assert!(
+                        (fd - g[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "{form:?} {clf:?} i={i}: adjoint {} vs fd {fd}",
+                        g[i]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn projection_is_the_nearest_feasible_point() {
+        // Brute force over a fine grid of the feasible set (independent of the closed form).
+        let bx = InputBox::default();
+        let mut rng = Rng::new(9);
+        for _ in 0..200 {
+            let chi0 = [
+                rng.uniform_in(-10.0, 10.0),
+                rng.uniform_in(-10.0, 10.0),
+                rng.uniform_in(-1.5, 1.5),
+            ];
+            let (a, b) = clf_halfplane(&chi0, &OcpParams::default());
+            let v = [rng.uniform_in(-1.0, 2.0), rng.uniform_in(-0.6, 0.6)];
+            let w = project_stage0(v, a, b, &bx);
+            assert!(w[0] >= bx.u_min && w[0] <= bx.u_max && w[1] >= bx.r_min && w[1] <= bx.r_max);
+            assert!(a[0] * w[0] + a[1] * w[1] <= b + 1e-12 * (1.0 + b.abs()));
+            let dist = (w[0] - v[0]).hypot(w[1] - v[1]);
+            let mut best = f64::INFINITY;
+            for i in 0..=400 {
+                for k in 0..=400 {
+                    let q = [i as f64 / 400.0, -0.2 + 0.4 * k as f64 / 400.0];
+                    if a[0] * q[0] + a[1] * q[1] <= b {
+                        best = best.min((q[0] - v[0]).hypot(q[1] - v[1]));
+                    }
+                }
+            }
+            // Grid spacing 2.5e-3 / 1e-3: the grid optimum is at most ≈ 2e-3 worse.
+            assert!(dist <= best + 1e-12, "projection {dist} > grid {best}");
+            assert!(dist >= best - 3e-3, "projection {dist} ≪ grid {best}");
+        }
+    }
+}

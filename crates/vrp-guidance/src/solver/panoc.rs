@@ -1,0 +1,529 @@
+//! PANOC (Stella, Themelis, Sopasakis & Patrinos 2017) specialised to the LNMPC OCP.
+//!
+//! With `T(U) = Π(U − γ∇J(U))` the projected-gradient map and `R(U) = U − T(U)` its fixed-point
+//! residual, each iteration
+//! 1. checks the Lipschitz estimate `L` on the descent lemma at `T(U)` (halving `γ = 0.95/L` if needed);
+//! 2. stops when `‖R(U)‖∞/γ ≤ tol` (the returned sequence is `T(U)`, always feasible);
+//! 3. takes `U⁺ = U − (1 − τ)R(U) + τ d` with the L-BFGS direction `d = −H R(U)` (pairs
+//!    `s = U⁺ − U`, `y = R(U⁺) − R(U)`), halving τ until the forward–backward envelope
+//!    `φ_γ(U) = J(U) − ∇J(U)ᵀR(U) + ‖R(U)‖²/(2γ)` decreases by `σ‖R(U)‖²`; `τ = 0` is the plain
+//!    projected-gradient step, which always passes, so the method is globally convergent to a
+//!    stationary point.
+//!
+//! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
+
+use super::ocp::{clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpProblem};
+use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
+use crate::ConfigError;
+use std::time::Instant;
+
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy)]
+pub enum InitialGuess<'a> {
+    /// Cold start: the auxiliary law (43), clipped, applied in closed loop along the horizon.
+    Auxiliary,
+    /// Warm start: the previous solution shifted by one stage (last input repeated); cold if there is
+    /// no previous solution.
+    Shifted,
+    /// A given sequence of N inputs `[u, r]` (projected onto the feasible set first).
+    Given(&'a [[f64; 2]]),
+}
+
+/// The outcome of one solve (the input sequence is in [`LnmpcSolver::inputs`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveOutcome {
+    /// How it ended.
+    pub status: SolverStatus,
+    /// PANOC iterations taken.
+    pub iterations: u32,
+    /// Objective `J` at the returned inputs.
+    pub cost: f64,
+    /// Wall time (µs).
+    pub solve_time_us: f64,
+    /// Whether the stage-0 CLF constraint is active (binding within 1e-9 relative) at the solution.
+    pub clf_active: bool,
+    /// The first input `[u₀, r₀]` (m/s, rad/s).
+    pub first_input: [f64; 2],
+    /// Final fixed-point residual `‖R‖∞/γ`.
+    pub residual: f64,
+    /// Objective evaluations with gradient (forward + adjoint passes).
+    pub gradient_evaluations: u32,
+}
+
+/// The LNMPC solver with its workspace.
+#[derive(Debug, Clone)]
+pub struct LnmpcSolver {
+    settings: LnmpcSettings,
+    obj: Objective,
+    // Iterates (flat 2N).
+    u: Vec<f64>,
+    grad: Vec<f64>,
+    ubar: Vec<f64>,
+    r: Vec<f64>,
+    u_new: Vec<f64>,
+    grad_new: Vec<f64>,
+    ubar_new: Vec<f64>,
+    r_new: Vec<f64>,
+    d: Vec<f64>,
+    // L-BFGS ring buffer.
+    s_mem: Vec<f64>,
+    y_mem: Vec<f64>,
+    rho_mem: Vec<f64>,
+    alpha: Vec<f64>,
+    mem_len: usize,
+    mem_head: usize,
+    // Rollout scratch.
+    states: Vec<[f64; 3]>,
+    sens: Vec<[f64; 15]>,
+    // The solution.
+    sol: Vec<[f64; 2]>,
+    sol_states: Vec<[f64; 3]>,
+    has_solution: bool,
+    solves: u64,
+}
+
+impl LnmpcSolver {
+    /// A solver for `settings` (validated); allocates its whole workspace here.
+    pub fn new(settings: LnmpcSettings) -> Result<Self, ConfigError> {
+        settings.validate()?;
+        let n = settings.horizon_steps;
+        let m = settings.lbfgs_memory;
+        let z = vec![0.0; 2 * n];
+        Ok(Self {
+            obj: Objective::new(&settings),
+            settings,
+            u: z.clone(),
+            grad: z.clone(),
+            ubar: z.clone(),
+            r: z.clone(),
+            u_new: z.clone(),
+            grad_new: z.clone(),
+            ubar_new: z.clone(),
+            r_new: z.clone(),
+            d: z,
+            s_mem: vec![0.0; m * 2 * n],
+            y_mem: vec![0.0; m * 2 * n],
+            rho_mem: vec![0.0; m],
+            alpha: vec![0.0; m],
+            mem_len: 0,
+            mem_head: 0,
+            states: vec![[0.0; 3]; n + 1],
+            sens: vec![[0.0; 15]; n],
+            sol: vec![[0.0; 2]; n],
+            sol_states: vec![[0.0; 3]; n + 1],
+            has_solution: false,
+            solves: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LnmpcSettings {
+        &self.settings
+    }
+
+    /// Horizon length N.
+    pub fn horizon(&self) -> usize {
+        self.obj.n
+    }
+
+    /// Forget the previous solution (next [`InitialGuess::Shifted`] is a cold start).
+    pub fn reset(&mut self) {
+        self.has_solution = false;
+        self.solves = 0;
+    }
+
+    /// The input sequence of the last solve (N inputs `[u, r]`).
+    pub fn inputs(&self) -> &[[f64; 2]] {
+        &self.sol
+    }
+
+    /// The predicted error trajectory `χ_0 … χ_N` of the last solve.
+    pub fn predicted_states(&self) -> &[[f64; 3]] {
+        &self.sol_states
+    }
+
+    /// Whether a previous solution exists (for warm starts).
+    pub fn has_solution(&self) -> bool {
+        self.has_solution
+    }
+
+    /// The objective `J` of the settings' problem at a given input sequence (for tests and tools).
+    pub fn objective(&mut self, prob: &OcpProblem<'_>, inputs: &[[f64; 2]]) -> f64 {
+        for (k, v) in inputs.iter().enumerate().take(self.obj.n) {
+            self.u_new[2 * k] = v[0];
+            self.u_new[2 * k + 1] = v[1];
+        }
+        self.obj.cost(&self.u_new, prob, &mut self.states)
+    }
+
+    fn project(&self, v: &mut [f64], prob: &OcpProblem<'_>, half: ([f64; 2], f64)) {
+        let bx = &prob.params.input_box;
+        let w0 = if self.obj.clf == ClfMode::Off {
+            let (a, b) = bx.clip(v[0], v[1]);
+            [a, b]
+        } else {
+            project_stage0([v[0], v[1]], half.0, half.1, bx)
+        };
+        v[0] = w0[0];
+        v[1] = w0[1];
+        for k in 1..self.obj.n {
+            let (a, b) = bx.clip(v[2 * k], v[2 * k + 1]);
+            v[2 * k] = a;
+            v[2 * k + 1] = b;
+        }
+    }
+
+    /// `ubar = Π(u − γ g)`, `r = u − ubar`.
+    fn forward_backward(
+        &self,
+        u: &[f64],
+        g: &[f64],
+        gamma: f64,
+        ubar: &mut [f64],
+        r: &mut [f64],
+        prob: &OcpProblem<'_>,
+        half: ([f64; 2], f64),
+    ) {
+        for i in 0..u.len() {
+            ubar[i] = u[i] - gamma * g[i];
+        }
+        self.project(ubar, prob, half);
+        for i in 0..u.len() {
+            r[i] = u[i] - ubar[i];
+        }
+    }
+
+    fn lbfgs_direction(&mut self) {
+        let n2 = self.u.len();
+        let m = self.rho_mem.len();
+        for i in 0..n2 {
+            self.d[i] = self.r[i];
+        }
+        if self.mem_len == 0 {
+            for v in self.d.iter_mut() {
+                *v = -*v;
+            }
+            return;
+        }
+        // Two-loop recursion (Nocedal & Wright 2006, Alg. 7.4), newest pair at mem_head − 1.
+        for j in 0..self.mem_len {
+            let idx = (self.mem_head + m - 1 - j) % m;
+            let s = &self.s_mem[idx * n2..(idx + 1) * n2];
+            let y = &self.y_mem[idx * n2..(idx + 1) * n2];
+            let a = self.rho_mem[idx] * dot(s, &self.d);
+            self.alpha[idx] = a;
+            for i in 0..n2 {
+                self.d[i] -= a * y[i];
+            }
+        }
+        let newest = (self.mem_head + m - 1) % m;
+        let (s, y) = (
+            &self.s_mem[newest * n2..(newest + 1) * n2],
+            &self.y_mem[newest * n2..(newest + 1) * n2],
+        );
+        let h0 = dot(s, y) / dot(y, y);
+        for v in self.d.iter_mut() {
+            *v *= h0;
+        }
+        for j in (0..self.mem_len).rev() {
+            let idx = (self.mem_head + m - 1 - j) % m;
+            let s = &self.s_mem[idx * n2..(idx + 1) * n2];
+            let y = &self.y_mem[idx * n2..(idx + 1) * n2];
+            let b = self.rho_mem[idx] * dot(y, &self.d);
+            let a = self.alpha[idx];
+            for i in 0..n2 {
+                self.d[i] += (a - b) * s[i];
+            }
+        }
+        for v in self.d.iter_mut() {
+            *v = -*v;
+        }
+    }
+
+    /// Store the pair `s = u_new − u`, `y = r_new − r` if it has enough curvature.
+    fn lbfgs_push(&mut self) {
+        let n2 = self.u.len();
+        let m = self.rho_mem.len();
+        let (mut sy, mut ss, mut yy) = (0.0, 0.0, 0.0);
+        for i in 0..n2 {
+            let s = self.u_new[i] - self.u[i];
+            let y = self.r_new[i] - self.r[i];
+            sy += s * y;
+            ss += s * s;
+            yy += y * y;
+        }
+        // Curvature test of the cautious BFGS (Li & Fukushima 2001) with a tiny threshold.
+        if !(sy > 1e-12 * ss && ss > 0.0 && yy > 0.0 && sy.is_finite()) {
+            return;
+        }
+        let idx = self.mem_head;
+        for i in 0..n2 {
+            self.s_mem[idx * n2 + i] = self.u_new[i] - self.u[i];
+            self.y_mem[idx * n2 + i] = self.r_new[i] - self.r[i];
+        }
+        self.rho_mem[idx] = 1.0 / sy;
+        self.mem_head = (self.mem_head + 1) % m;
+        self.mem_len = (self.mem_len + 1).min(m);
+    }
+
+    fn initial_guess(&mut self, prob: &OcpProblem<'_>, guess: InitialGuess<'_>) -> Result<(), OcpError> {
+        let n = self.obj.n;
+        match guess {
+            InitialGuess::Shifted if self.has_solution => {
+                for k in 0..n {
+                    let v = self.sol[(k + 1).min(n - 1)];
+                    self.u[2 * k] = v[0];
+                    self.u[2 * k + 1] = v[1];
+                }
+            }
+            InitialGuess::Given(g) => {
+                if g.len() != n || !g.iter().all(|v| v[0].is_finite() && v[1].is_finite()) {
+                    return Err(OcpError::BadGuess {
+                        expected: n,
+                        got: g.len(),
+                    });
+                }
+                for (k, v) in g.iter().enumerate() {
+                    self.u[2 * k] = v[0];
+                    self.u[2 * k + 1] = v[1];
+                }
+            }
+            _ => {
+                let p = &prob.params;
+                let mut chi = prob.chi0;
+                for k in 0..n {
+                    let (uh, rh) =
+                        p.gains
+                            .clipped(chi[0], chi[1], chi[2], p.ud, p.ex, &p.input_box);
+                    self.u[2 * k] = uh;
+                    self.u[2 * k + 1] = rh;
+                    chi = stage_map(&chi, [uh, rh], prob.psid_dot[k], self.obj.dt, p);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solve the OCP `prob` from `guess`. Errors only for bad input; the outcome's
+    /// [`SolveOutcome::status`] says how the solve went. Does not allocate.
+    pub fn solve(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        guess: InitialGuess<'_>,
+    ) -> Result<SolveOutcome, OcpError> {
+        let t0 = Instant::now();
+        let n = self.obj.n;
+        prob.check(n)?;
+        self.initial_guess(prob, guess)?;
+        self.solves += 1;
+        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let (status, iterations, residual, evals) = self.panoc(prob, half, t0);
+        // Publish the solution ubar (feasible by construction) and its predicted states.
+        let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
+        for k in 0..n {
+            self.sol[k] = [self.ubar[2 * k], self.ubar[2 * k + 1]];
+        }
+        self.sol_states.copy_from_slice(&self.states);
+        let finite = cost.is_finite() && self.ubar.iter().all(|v| v.is_finite());
+        let mut status = if finite {
+            status
+        } else {
+            SolverStatus::NumericalFailure
+        };
+        self.has_solution = status != SolverStatus::NumericalFailure;
+        let mut first = self.sol[0];
+        let clf_active = self.obj.clf != ClfMode::Off && {
+            let (g, _) = clf_g(&prob.chi0, first, &prob.params);
+            let scale = prob.chi0[0].abs() + prob.chi0[1].abs();
+            scale > 0.0 && g >= -1e-9 * scale
+        };
+        // Test hook (FaultInjection docs).
+        let s = &self.settings;
+        if s.fault != FaultInjection::None && self.solves % s.fault_every as u64 == 0 {
+            match s.fault {
+                FaultInjection::NumericalFailure => status = SolverStatus::NumericalFailure,
+                FaultInjection::TimeOut => status = SolverStatus::TimeOut,
+                FaultInjection::NanOutput => first = [f64::NAN, f64::NAN],
+                FaultInjection::None => {}
+            }
+        }
+        Ok(SolveOutcome {
+            status,
+            iterations,
+            cost,
+            solve_time_us: t0.elapsed().as_secs_f64() * 1e6,
+            clf_active,
+            first_input: first,
+            residual,
+            gradient_evaluations: evals,
+        })
+    }
+
+    /// The PANOC loop; leaves the answer in `self.ubar`. Returns (status, iterations, residual, evals).
+    fn panoc(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        half: ([f64; 2], f64),
+        t0: Instant,
+    ) -> (SolverStatus, u32, f64, u32) {
+        let s = &self.settings;
+        let (limit, check_conv) = match s.mode {
+            SolverMode::Converged => (s.max_iterations, true),
+            SolverMode::Rti => (s.rti_iterations, false),
+        };
+        let (tol, budget) = (s.tolerance, s.time_budget_us);
+        self.mem_len = 0;
+        self.mem_head = 0;
+        let mut evals = 0u32;
+
+        // Start from a feasible point.
+        let mut u = std::mem::take(&mut self.u);
+        self.project(&mut u, prob, half);
+        self.u = u;
+        let mut f_u = self
+            .obj
+            .cost_grad(&self.u, prob, &mut self.states, &mut self.sens, &mut self.grad);
+        evals += 1;
+        if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
+            self.ubar.copy_from_slice(&self.u);
+            return (SolverStatus::NumericalFailure, 0, f64::NAN, evals);
+        }
+        // Lipschitz estimate of ∇J by a small perturbation (OpEn's initialisation).
+        let n2 = self.u.len();
+        let mut hh = 0.0;
+        for i in 0..n2 {
+            let h = (1e-6 * self.u[i].abs()).max(1e-6);
+            self.u_new[i] = self.u[i] + h;
+            hh += h * h;
+        }
+        self.obj.cost_grad(
+            &self.u_new,
+            prob,
+            &mut self.states,
+            &mut self.sens,
+            &mut self.grad_new,
+        );
+        evals += 1;
+        let mut dg = 0.0;
+        for i in 0..n2 {
+            dg += (self.grad_new[i] - self.grad[i]).powi(2);
+        }
+        let mut lip = (dg / hh).sqrt().clamp(1e-6, 1e12);
+        if !lip.is_finite() {
+            lip = 1.0;
+        }
+        let mut gamma = 0.95 / lip;
+
+        let mut ubar = std::mem::take(&mut self.ubar);
+        let mut r = std::mem::take(&mut self.r);
+        self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
+        self.ubar = ubar;
+        self.r = r;
+
+        let mut it = 0u32;
+        loop {
+            // 1. Lipschitz check at ubar: J(ū) ≤ J(u) − ∇Jᵀr + L/2‖r‖².
+            let mut tries = 0;
+            loop {
+                let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states);
+                let rr = dot(&self.r, &self.r);
+                let gr = dot(&self.grad, &self.r);
+                if !f_bar.is_finite() {
+                    return (SolverStatus::NumericalFailure, it, f64::NAN, evals);
+                }
+                if f_bar <= f_u - gr + 0.5 * lip * rr + 1e-12 * f_u.abs() || tries >= 60 {
+                    break;
+                }
+                lip *= 2.0;
+                gamma *= 0.5;
+                self.mem_len = 0;
+                self.mem_head = 0;
+                tries += 1;
+                let mut ubar = std::mem::take(&mut self.ubar);
+                let mut r = std::mem::take(&mut self.r);
+                self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
+                self.ubar = ubar;
+                self.r = r;
+            }
+            // 2. Termination.
+            let res = inf_norm(&self.r) / gamma;
+            if !res.is_finite() {
+                return (SolverStatus::NumericalFailure, it, res, evals);
+            }
+            if check_conv && res <= tol {
+                return (SolverStatus::Converged, it, res, evals);
+            }
+            if it >= limit {
+                return (SolverStatus::MaxIterations, it, res, evals);
+            }
+            if t0.elapsed().as_secs_f64() * 1e6 > budget {
+                return (SolverStatus::TimeOut, it, res, evals);
+            }
+            // 3. L-BFGS direction and FBE line search.
+            self.lbfgs_direction();
+            let rr = dot(&self.r, &self.r);
+            let phi = f_u - dot(&self.grad, &self.r) + rr / (2.0 * gamma);
+            let sigma = 0.5 * (1.0 - gamma * lip) / (2.0 * gamma);
+            let mut tau = 1.0;
+            let f_new = loop {
+                for i in 0..n2 {
+                    self.u_new[i] = if tau == 0.0 {
+                        self.ubar[i]
+                    } else {
+                        self.u[i] - (1.0 - tau) * self.r[i] + tau * self.d[i]
+                    };
+                }
+                let f_new = self.obj.cost_grad(
+                    &self.u_new,
+                    prob,
+                    &mut self.states,
+                    &mut self.sens,
+                    &mut self.grad_new,
+                );
+                evals += 1;
+                let mut ubar_new = std::mem::take(&mut self.ubar_new);
+                let mut r_new = std::mem::take(&mut self.r_new);
+                self.forward_backward(
+                    &self.u_new,
+                    &self.grad_new,
+                    gamma,
+                    &mut ubar_new,
+                    &mut r_new,
+                    prob,
+                    half,
+                );
+                self.ubar_new = ubar_new;
+                self.r_new = r_new;
+                let phi_new = f_new - dot(&self.grad_new, &self.r_new)
+                    + dot(&self.r_new, &self.r_new) / (2.0 * gamma);
+                if tau == 0.0 || (phi_new.is_finite() && phi_new <= phi - sigma * rr) {
+                    break f_new;
+                }
+                tau *= 0.5;
+                if tau < 1.0 / 1024.0 {
+                    tau = 0.0;
+                }
+            };
+            if !f_new.is_finite() {
+                return (SolverStatus::NumericalFailure, it, f64::NAN, evals);
+            }
+            self.lbfgs_push();
+            std::mem::swap(&mut self.u, &mut self.u_new);
+            std::mem::swap(&mut self.grad, &mut self.grad_new);
+            std::mem::swap(&mut self.ubar, &mut self.ubar_new);
+            std::mem::swap(&mut self.r, &mut self.r_new);
+            f_u = f_new;
+            it += 1;
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[inline]
+fn inf_norm(a: &[f64]) -> f64 {
+    a.iter().fold(0.0, |m, v| m.max(v.abs()))
+}

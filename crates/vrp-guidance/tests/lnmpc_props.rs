@@ -1,0 +1,72 @@
+//! Properties of the LNMPC solver over random states, parameters and warm starts (proptest): the
+//! returned first input is finite, inside the box, satisfies the stage-0 CLF constraint (clf = first),
+//! and no call panics. These hold by construction of the projection, whatever the iteration count.
+
+use proptest::prelude::*;
+use vrp_guidance::guidance::{InputBox, LyapunovGains};
+use vrp_guidance::solver::ocp::clf_g;
+use vrp_guidance::solver::{
+    ClfMode, CostForm, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolverMode,
+    SolverStatus,
+};
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+    #[test]
+    fn first_input_is_finite_in_box_and_clf_feasible(
+        x in -60.0f64..60.0, y in -60.0f64..60.0, psi in -3.2f64..3.2,
+        ud in 0.05f64..2.0, ex in 0.05f64..3.0, k1 in 0.05f64..5.0, k2 in 0.05f64..5.0,
+        u_lo in -1.0f64..0.5, u_w in 0.01f64..2.0, r_lo in -1.0f64..0.0, r_w in 0.01f64..1.5,
+        psid in -0.3f64..0.3, n in 1usize..40, deviation in any::<bool>(), rti in any::<bool>(),
+        guess_seed in prop::collection::vec((-3.0f64..3.0, -3.0f64..3.0), 40),
+        use_guess in any::<bool>(),
+    ) {
+        let params = OcpParams {
+            ud, ex,
+            input_box: InputBox { u_min: u_lo, u_max: u_lo + u_w, r_min: r_lo, r_max: r_lo + r_w },
+            gains: LyapunovGains { k1, k2 },
+        };
+        let settings = LnmpcSettings {
+            horizon_steps: n,
+            cost_form: if deviation { CostForm::Deviation } else { CostForm::Paper },
+            clf: ClfMode::First,
+            mode: if rti { SolverMode::Rti } else { SolverMode::Converged },
+            max_iterations: 200,
+            time_budget_us: 1e12,
+            ..Default::default()
+        };
+        let psid_v = vec![psid; n];
+        let guess: Vec<[f64; 2]> = guess_seed.iter().take(n).map(|&(a, b)| [a, b]).collect();
+        let mut solver = LnmpcSolver::new(settings).unwrap();
+        let prob = OcpProblem { chi0: [x, y, psi], psid_dot: &psid_v, params };
+        let g = if use_guess { InitialGuess::Given(&guess) } else { InitialGuess::Auxiliary };
+        for _ in 0..2 {
+            let out = solver.solve(&prob, g).unwrap();
+            prop_assert!(out.status != SolverStatus::NumericalFailure);
+            let [u, r] = out.first_input;
+            prop_assert!(u.is_finite() && r.is_finite());
+            let b = &params.input_box;
+            prop_assert!(u >= b.u_min && u <= b.u_max && r >= b.r_min && r <= b.r_max);
+            let gv = clf_g(&prob.chi0, out.first_input, &params).0;
+            let scale = 1.0 + x.abs() + y.abs();
+            prop_assert!(gv <= 1e-9 * scale, "g0 = {gv}");
+            prop_assert!(out.cost.is_finite());
+        }
+        // Warm (shifted) start after a solve must be equally valid.
+        let out = solver.solve(&prob, InitialGuess::Shifted).unwrap();
+        prop_assert!(out.first_input[0].is_finite());
+    }
+
+    #[test]
+    fn bad_input_is_an_error_not_a_panic(x in prop::num::f64::ANY, w in prop::num::f64::ANY) {
+        let mut solver = LnmpcSolver::new(LnmpcSettings { horizon_steps: 5, ..Default::default() }).unwrap();
+        let psid = vec![w; 5];
+        let prob = OcpProblem { chi0: [x, 1.0, 0.0], psid_dot: &psid, params: OcpParams::default() };
+        let r = solver.solve(&prob, InitialGuess::Auxiliary);
+        if x.is_finite() && w.is_finite() {
+            prop_assert!(r.is_ok());
+        } else {
+            prop_assert!(r.is_err());
+        }
+    }
+}

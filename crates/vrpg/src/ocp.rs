@@ -1,0 +1,201 @@
+//! `vrpg ocp`: solve the LNMPC optimal control problem (paper Eq. 39) at given states and print or write
+//! the solutions as JSON, to look at the optimiser directly and for cross-checks with other solvers.
+//!
+//! Input: `{"settings": {...}, "psid_dot": 0.0167 | [w_0, …, w_{N−1}], "states": [[x_e, y_e, ψ_e], …]}`.
+//! `settings` takes the keys of the scenario file's `[guidance.lnmpc]` section plus the problem data
+//! other sections own (`u_min`, `u_max`, `r_min`, `r_max`, `k1`, `k2`, `ud`, `ex`); all optional,
+//! defaults as in the paper preset. Each state is solved from a cold start (auxiliary-law rollout).
+//! Output: `{"solutions": [{"state", "first_input", "cost", "inputs", "status", "iterations",
+//! "solve_time_us", "clf_active", "residual", "predicted_states"}, …]}`; the cost is the δ-weighted
+//! objective of the issue (plus the terminal and soft-CLF terms when set).
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use vrp_guidance::guidance::{InputBox, LyapunovGains};
+use vrp_guidance::solver::{
+    ClfMode, CostForm, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem,
+    SolverMode,
+};
+
+/// `settings` of the input file.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OcpSettingsInput {
+    /// `paper` | `deviation`.
+    pub cost_form: Option<CostForm>,
+    /// `first` | `all` | `off`.
+    pub clf: Option<ClfMode>,
+    /// N.
+    pub horizon_steps: Option<usize>,
+    /// δ (s).
+    pub dt: Option<f64>,
+    /// diag Q.
+    pub q_diag: Option<[f64; 3]>,
+    /// diag R.
+    pub r_diag: Option<[f64; 2]>,
+    /// diag P.
+    pub terminal_diag: Option<[f64; 3]>,
+    /// ρ of the softened CLF.
+    pub clf_soft_weight: Option<f64>,
+    /// `converged` | `rti`.
+    pub mode: Option<SolverMode>,
+    /// Fixed-point residual tolerance.
+    pub tolerance: Option<f64>,
+    /// Iteration limit (converged mode).
+    pub max_iterations: Option<u32>,
+    /// Iterations in rti mode.
+    pub rti_iterations: Option<u32>,
+    /// Time budget (µs).
+    pub time_budget_us: Option<f64>,
+    /// L-BFGS memory.
+    pub lbfgs_memory: Option<usize>,
+    /// Input box.
+    pub u_min: Option<f64>,
+    /// Input box.
+    pub u_max: Option<f64>,
+    /// Input box.
+    pub r_min: Option<f64>,
+    /// Input box.
+    pub r_max: Option<f64>,
+    /// Eq. (43) gain k₁.
+    pub k1: Option<f64>,
+    /// Eq. (43) gain k₂.
+    pub k2: Option<f64>,
+    /// U_d (m/s).
+    pub ud: Option<f64>,
+    /// E_x (m).
+    pub ex: Option<f64>,
+}
+
+/// ψ̇_d: one number for every stage or one per stage.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum PsidInput {
+    /// Constant over the horizon.
+    Constant(f64),
+    /// Per stage (length N).
+    PerStage(Vec<f64>),
+}
+
+/// The input file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OcpInput {
+    /// Settings.
+    #[serde(default)]
+    pub settings: OcpSettingsInput,
+    /// ψ̇_d (rad/s). Default 0.
+    #[serde(default)]
+    pub psid_dot: Option<PsidInput>,
+    /// States `[x_e, y_e, ψ_e]`.
+    pub states: Vec<[f64; 3]>,
+}
+
+/// One solution in the output.
+#[derive(Debug, Serialize)]
+pub struct OcpSolution {
+    /// χ̂.
+    pub state: [f64; 3],
+    /// `[u₀, r₀]`.
+    pub first_input: [f64; 2],
+    /// Objective J.
+    pub cost: f64,
+    /// N inputs.
+    pub inputs: Vec<[f64; 2]>,
+    /// Solver status.
+    pub status: String,
+    /// Iterations.
+    pub iterations: u32,
+    /// Wall time (µs).
+    pub solve_time_us: f64,
+    /// Stage-0 CLF constraint active.
+    pub clf_active: bool,
+    /// Final fixed-point residual.
+    pub residual: f64,
+    /// χ_0 … χ_N.
+    pub predicted_states: Vec<[f64; 3]>,
+}
+
+/// Solve every state of `input`.
+pub fn solve_all(input: &OcpInput) -> Result<Vec<OcpSolution>> {
+    let s = &input.settings;
+    let d = LnmpcSettings::default();
+    let settings = LnmpcSettings {
+        cost_form: s.cost_form.unwrap_or(d.cost_form),
+        clf: s.clf.unwrap_or(d.clf),
+        horizon_steps: s.horizon_steps.unwrap_or(d.horizon_steps),
+        dt: s.dt.unwrap_or(d.dt),
+        q_diag: s.q_diag.unwrap_or(d.q_diag),
+        r_diag: s.r_diag.unwrap_or(d.r_diag),
+        terminal_diag: s.terminal_diag.or(d.terminal_diag),
+        clf_soft_weight: s.clf_soft_weight.unwrap_or(d.clf_soft_weight),
+        mode: s.mode.unwrap_or(d.mode),
+        tolerance: s.tolerance.unwrap_or(d.tolerance),
+        max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
+        rti_iterations: s.rti_iterations.unwrap_or(d.rti_iterations),
+        time_budget_us: s.time_budget_us.unwrap_or(1e9),
+        lbfgs_memory: s.lbfgs_memory.unwrap_or(d.lbfgs_memory),
+        ..d
+    };
+    let bd = InputBox::default();
+    let gd = LyapunovGains::default();
+    let pd = OcpParams::default();
+    let params = OcpParams {
+        ud: s.ud.unwrap_or(pd.ud),
+        ex: s.ex.unwrap_or(pd.ex),
+        input_box: InputBox {
+            u_min: s.u_min.unwrap_or(bd.u_min),
+            u_max: s.u_max.unwrap_or(bd.u_max),
+            r_min: s.r_min.unwrap_or(bd.r_min),
+            r_max: s.r_max.unwrap_or(bd.r_max),
+        },
+        gains: LyapunovGains {
+            k1: s.k1.unwrap_or(gd.k1),
+            k2: s.k2.unwrap_or(gd.k2),
+        },
+    };
+    params.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let n = settings.horizon_steps;
+    let psid = match &input.psid_dot {
+        None => vec![0.0; n],
+        Some(PsidInput::Constant(w)) => vec![*w; n],
+        Some(PsidInput::PerStage(v)) => {
+            if v.len() != n {
+                bail!("psid_dot has {} values; horizon_steps is {n}", v.len());
+            }
+            v.clone()
+        }
+    };
+    let mut solver = LnmpcSolver::new(settings).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut out = Vec::with_capacity(input.states.len());
+    for (i, chi0) in input.states.iter().enumerate() {
+        let prob = OcpProblem {
+            chi0: *chi0,
+            psid_dot: &psid,
+            params,
+        };
+        let o = solver
+            .solve(&prob, InitialGuess::Auxiliary)
+            .with_context(|| format!("states[{i}]"))?;
+        out.push(OcpSolution {
+            state: *chi0,
+            first_input: o.first_input,
+            cost: o.cost,
+            inputs: solver.inputs().to_vec(),
+            status: o.status.as_str().into(),
+            iterations: o.iterations,
+            solve_time_us: o.solve_time_us,
+            clf_active: o.clf_active,
+            residual: o.residual,
+            predicted_states: solver.predicted_states().to_vec(),
+        });
+    }
+    Ok(out)
+}
+
+/// Parse `text` and solve: the JSON output document.
+pub fn run_json(text: &str) -> Result<serde_json::Value> {
+    let input: OcpInput = serde_json::from_str(text).context("parsing the OCP input JSON")?;
+    let sols = solve_all(&input)?;
+    Ok(serde_json::json!({ "solutions": sols }))
+}
