@@ -7,6 +7,7 @@
 
 use crate::control::{InnerLoop, NasmcInnerLoop, NasmcSettings, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
+use crate::guidance::LnmpcGuidance;
 use crate::guidance::{
     AlosSettings, AoLos, AoLosSettings, Guidance, IlosSettings, InputBox, LosGuidance,
     LyapunovGains, LyapunovLaw, PlosSettings, Reference, VrpPi, VrpPiSettings,
@@ -15,6 +16,7 @@ use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParam
 use crate::observer::{Aekf, AekfSettings, SideslipObserver};
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
 use crate::sim::{Rates, Simulation, SimulationParts};
+use crate::solver::LnmpcSettings;
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 
@@ -402,6 +404,8 @@ pub struct GuidanceConfig {
     pub ilos: IlosSettings,
     /// ALOS settings (`alos`).
     pub alos: AlosSettings,
+    /// LNMPC settings (paper Eq. 39), used when `law = "lnmpc"`.
+    pub lnmpc: LnmpcSettings,
 }
 
 impl Default for GuidanceConfig {
@@ -414,6 +418,7 @@ impl Default for GuidanceConfig {
             plos: PlosSettings::default(),
             ilos: IlosSettings::default(),
             alos: AlosSettings::default(),
+            lnmpc: LnmpcSettings::default(),
         }
     }
 }
@@ -485,6 +490,10 @@ pub const GUIDANCE_LAWS: &[(&str, &str)] = &[
         "alos",
         "ALOS: adaptive LOS heading law with projection (Fossen 2023, Fossen & Aguiar 2024, MSS ALOSpsi.m)",
     ),
+    (
+        "lnmpc",
+        "Lyapunov-constrained NMPC, paper Eq. (39) (PANOC solver, falls back to Eq. 43)",
+    ),
 ];
 
 /// Inner loops by name.
@@ -529,10 +538,14 @@ fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
 impl Scenario {
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
-        // The paper's architecture (Fig. 2): AEKF sideslip observer (Eq. 25) feeding the guidance law,
-        // neural adaptive sliding-mode inner loop (Eqs. 63-72).
+        // The paper's architecture (Fig. 2): the LNMPC (Eq. 39) fed by the AEKF sideslip observer
+        // (Eq. 25), with the neural adaptive sliding-mode inner loop (Eqs. 63-72).
         let base = Scenario {
             duration: 370.0,
+            guidance: GuidanceConfig {
+                law: "lnmpc".into(),
+                ..GuidanceConfig::default()
+            },
             observer: ObserverConfig {
                 kind: "aekf".into(),
                 ..ObserverConfig::default()
@@ -682,6 +695,10 @@ impl Scenario {
             "alos" => {
                 g.alos.validate("guidance.alos")?;
                 Ok(Box::new(LosGuidance::alos(&g.alos)))
+            }
+            "lnmpc" => {
+                g.lyapunov.validate("guidance.lyapunov")?;
+                Ok(Box::new(LnmpcGuidance::new(g.lnmpc.clone(), g.lyapunov)?))
             }
             other => Err(unknown("guidance.law", other, GUIDANCE_LAWS)),
         }

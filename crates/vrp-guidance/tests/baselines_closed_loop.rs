@@ -74,9 +74,7 @@ fn run(preset: &str, law: &str) -> (Vec<Sample>, Metrics) {
         window_mean_ye,
         offset_deg: (om.to_degrees(), osd.to_degrees()),
         off_equilibrium_deg: mean(
-            &|x| {
-                ssa(x.eta[2] - x.errors.gamma_d + (x.nu[1] + ex * x.nu[2]).atan2(x.nu[0])).abs()
-            },
+            &|x| ssa(x.eta[2] - x.errors.gamma_d + (x.nu[1] + ex * x.nu[2]).atan2(x.nu[0])).abs(),
             &last,
         )
         .to_degrees(),
@@ -105,7 +103,11 @@ fn baselines_on_both_paper_presets() {
     let get = |p: &str, l: &str| table.iter().find(|x| x.0 == p && x.1 == l).unwrap().2;
     // Every baseline stays bounded on both presets.
     for (p, l, m) in &table {
-        assert!(m.last_ye < 5.0, "{p} {l}: last-100 s mean |y_e| = {}", m.last_ye);
+        assert!(
+            m.last_ye < 5.0,
+            "{p} {l}: last-100 s mean |y_e| = {}",
+            m.last_ye
+        );
     }
     // Claim 1 (paper Sect. 6.2): under the constant current VRP-PI settles on the passive equilibrium
     // ψ = γ_d − β_VRP (the VRP's ground velocity tangent to the path), with small tracking errors.

@@ -5,6 +5,7 @@
 
 pub mod ao_los;
 pub mod heading;
+pub mod lnmpc;
 pub mod los;
 pub mod lyapunov;
 pub mod projection;
@@ -16,6 +17,7 @@ use crate::ConfigError;
 
 pub use ao_los::{AoLos, AoLosObserverSettings, AoLosSettings};
 pub use heading::{HeadingLaw, HeadingLawSettings, SpeedLawSettings};
+pub use lnmpc::LnmpcGuidance;
 pub use los::{AlosSettings, IlosSettings, LosGuidance, PlosSettings};
 pub use lyapunov::{LyapunovGains, LyapunovLaw};
 pub use projection::{ClosestPoint, Projection, ProjectorSettings};
