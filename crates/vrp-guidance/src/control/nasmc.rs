@@ -37,7 +37,7 @@
 //! - **Boundedness** (72c–d only ever grow as printed): σ-modification (Ioannou & Kokotović 1983) with
 //!   σ_W = 10⁻³ (leak time constant 1/(Γσ_W) = 100 s, steady bias on s ≈ σ_W|Ŵ|) and σ_D = 10⁻², a dead zone
 //!   on D̂ inside the boundary layer (where sign(s) is not applied, so |s| there is not a disturbance-bound
-//!   violation), and projection onto `|Ŵ_j| ≤ w_max` (1 m/s², rad/s²) and `0 ≤ D̂ ≤ d_max` (0.5).
+//!   violation; the raw `sign` option keeps the printed growth `|s|`), and projection onto `|Ŵ_j| ≤ w_max` (1 m/s², rad/s²) and `0 ≤ D̂ ≤ d_max` (0.5).
 //! - **Reference derivatives** u̇_r, ṙ_r: the references change only at guidance instants (zero-order
 //!   hold), so their derivative is taken through a first-order filter `ẋ_f = (x_r − x_f)/T_f`,
 //!   `ẋ_r ≈ (x_r − x_f)/T_f` with T_f = 0.5 s (a "dirty derivative": exact for ramps after ≈ 3 T_f, and a
@@ -171,6 +171,15 @@ impl NasmcSettings {
             ConfigError::require_in_range(&f(n), v, 0.0, 1e6)?;
         }
         Ok(())
+    }
+
+    /// The growth term of (72c–d): `|s|` as printed for the raw `sign` law; with a boundary layer,
+    /// `(|s| − φ)₊`, since inside the layer the switching term is linear feedback, not a bound.
+    fn dead_zone(&self, s: f64, phi: f64) -> f64 {
+        match self.switching {
+            Switching::Sign => s.abs(),
+            Switching::Sat | Switching::Tanh => (s.abs() - phi).max(0.0),
+        }
     }
 
     fn sw(&self, s: f64, phi: f64) -> f64 {
@@ -343,7 +352,7 @@ impl InnerLoop for NasmcInnerLoop {
                     p.w_max,
                 ); // (72a)+σ, proj.
             }
-            let grow = (s_u.abs() - p.phi_u).max(0.0);
+            let grow = p.dead_zone(s_u, p.phi_u);
             self.d_u = sat(
                 self.d_u + dt * p.gamma_d_u * (grow - p.sigma_d * self.d_u),
                 0.0,
@@ -359,7 +368,7 @@ impl InnerLoop for NasmcInnerLoop {
                     p.w_max,
                 ); // (72b)
             }
-            let grow = (s_r.abs() - p.phi_r).max(0.0);
+            let grow = p.dead_zone(s_r, p.phi_r);
             self.d_r = sat(
                 self.d_r + dt * p.gamma_d_r * (grow - p.sigma_d * self.d_r),
                 0.0,
