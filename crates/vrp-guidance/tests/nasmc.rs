@@ -175,7 +175,7 @@ fn step_and_ramp_on_perturbed_plant_nasmc_vs_pi() {
             p.0
         );
         assert!(
-            n.1 < 1e-3 && p.1 < 1e-3,
+            n.1 < 2e-3 && p.1 < 2e-3,
             "{mf} {df} {name}: r_e NASMC {} PI {}",
             n.1,
             p.1

@@ -184,7 +184,7 @@ fn circle_lag_matches_forgetting_rate() {
 
 /// (d) 24 h on the paper's varying-current circle: S_ε positive definite, S_β > 0, both bounded;
 /// no NaN (the simulator stops with an error on any non-finite state). NASMC adaptive quantities
-/// bounded too (issue 3 NASMC (c)). Slow: ≈ 4 min in the test profile on a shared 2-core machine.
+/// bounded too (issue 3 NASMC (c)). Slow: ≈ 30 s in the test profile (plus build) on a shared 2-core machine.
 /// Run: `cargo test -p vrp-guidance --test observer_closed_loop -- --ignored --nocapture`.
 #[test]
 #[ignore]
@@ -208,8 +208,9 @@ fn day_long_run_keeps_gains_positive_definite_and_bounded() {
         min_sb = min_sb.min(o.s_beta);
         max_sb = max_sb.max(o.s_beta);
         max_adapt = max_adapt.max(x.inner.adaptive_max);
-        max_s = max_s.max(x.inner.s_u.abs()).max(x.inner.s_r.abs());
         if x.t > 200.0 {
+            // After the approach (at t = 0 the reference jumps to the box limit: |s_u| = 1).
+            max_s = max_s.max(x.inner.s_u.abs()).max(x.inner.s_r.abs());
             max_xe = max_xe.max(x.errors.x_e.abs()).max(x.errors.y_e.abs());
         }
         assert!(x.beta_hat.unwrap().is_finite());
@@ -218,7 +219,7 @@ fn day_long_run_keeps_gains_positive_definite_and_bounded() {
     let summary = sim.run_for(s.duration, &mut rec).expect("no NaN over 24 h");
     println!(
         "24 h: {n} samples; S_eps eigenvalues in [{min_eig:.4}, {max_eig:.4}], S_beta in [{min_sb:.4}, {max_sb:.4}]; \
-         NASMC max |W|, D = {max_adapt:.4}, max |s| = {max_s:.4}; max |x_e|,|y_e| after 200 s = {max_xe:.3} m; \
+         NASMC max |W|, D = {max_adapt:.4}, max |s| after 200 s = {max_s:.4}; max |x_e|,|y_e| after 200 s = {max_xe:.3} m; \
          saturated: surge {:.4} %, yaw {:.4} %",
         100.0 * summary.surge_saturated_steps as f64 / summary.inner_steps as f64,
         100.0 * summary.yaw_saturated_steps as f64 / summary.inner_steps as f64,
