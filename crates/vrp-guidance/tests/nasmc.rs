@@ -12,6 +12,9 @@ use vrp_guidance::model::{CurrentNed, NominalDamping, NominalModel, Plant, Tau, 
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::{MemoryRecorder, Sample};
 
+/// A reference generator `t ↦ (u_r, r_r)`.
+type RefFn = dyn Fn(f64) -> (f64, f64);
+
 fn nominal() -> NominalModel {
     NominalModel::from_params(
         &VehicleParams::blucy(),
@@ -128,12 +131,11 @@ fn step_and_ramp_on_perturbed_plant_nasmc_vs_pi() {
             0.15 * ((t - 20.0) / 60.0).clamp(0.0, 1.0) - 0.05,
         )
     };
-    let refs: [(&str, &dyn Fn(f64) -> (f64, f64), f64); 2] =
-        [("step", &step, 1.0), ("ramp", &ramp, 0.0)];
+    let refs: [(&str, &RefFn); 2] = [("step", &step), ("ramp", &ramp)];
     let mut all = vec![];
     for (mf, df) in [(0.2, -0.2), (-0.2, 0.2), (0.2, 0.2)] {
         let plant = Plant::new(VehicleParams::blucy().perturbed(mf, df)).unwrap();
-        for (name, r, _) in refs.iter() {
+        for (name, r) in refs.iter() {
             let mut res = vec![];
             for (lname, mut l) in loops() {
                 let tr = drive(l.as_mut(), &plant, [0.0, 0.0], r, 160.0);

@@ -39,6 +39,9 @@
 //! symmetry exactly; rounding does not). `S_x⁻¹Σ` is applied by solving with Gaussian elimination
 //! (partial pivoting), never by forming an inverse.
 
+// Small dense matrix algebra reads as the equations with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use crate::ConfigError;
 
 /// Parameters of [`AdaptiveObserver`] (Eq. 25) for state dimension `N`.
