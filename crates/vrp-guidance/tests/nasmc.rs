@@ -257,3 +257,48 @@ fn boundary_layer_removes_chattering() {
     }
     assert!(out[0] < 0.1 * out[2], "sat {} vs sign {}", out[0], out[2]);
 }
+
+/// The law (66) enforces the reaching law (65): on a plant that *is* the nominal model (linear damping
+/// equal to the nominal's, no quadratic terms) with adaptation off, the sliding variable computed here
+/// from the measured errors decays as s₀ e^{−k t} (analytic), in both channels.
+#[test]
+fn law_enforces_reaching_law_on_nominal_plant() {
+    let nom = nominal();
+    let mut p = VehicleParams::blucy();
+    p.x_uu = 0.0;
+    p.y_vv = 0.0;
+    p.n_rr = 0.0;
+    p.d11 = nom.d11;
+    p.d33 = nom.d33;
+    let plant = Plant::new(p).unwrap();
+    let set = NasmcSettings {
+        gamma_w_u: 0.0,
+        gamma_w_r: 0.0,
+        gamma_d_u: 0.0,
+        gamma_d_r: 0.0,
+        ..NasmcSettings::default()
+    };
+    let mut l = NasmcInnerLoop::new(set, nom).unwrap();
+    // Small reference offsets so nothing saturates: 0.05 m/s, 0.02 rad/s.
+    let tr = drive(&mut l, &plant, [0.0, 0.0], &|_t| (0.05, 0.02), 2.0);
+    let dt = 0.01;
+    let (mut iu, mut ir) = (0.0, 0.0);
+    let (s0u, s0r) = (tr.ue[0], tr.re[0]);
+    for i in 0..tr.t.len() {
+        let su = tr.ue[i] + set.lambda_u * iu;
+        let sr = tr.re[i] + set.lambda_r * ir;
+        let t = tr.t[i];
+        let (pu, pr) = (s0u * (-set.k_u * t).exp(), s0r * (-set.k_r * t).exp());
+        // Zero-order hold at 100 Hz: relative error O(k·dt) ≈ 3 %, plus the sway coupling through F_r.
+        assert!(
+            (su - pu).abs() < 0.03 * s0u.abs() + 1e-5,
+            "t {t}: s_u {su} vs {pu}"
+        );
+        assert!(
+            (sr - pr).abs() < 0.05 * s0r.abs() + 1e-5,
+            "t {t}: s_r {sr} vs {pr}"
+        );
+        iu += tr.ue[i] * dt;
+        ir += tr.re[i] * dt;
+    }
+}

@@ -35,8 +35,12 @@
 //! which is Eqs. (20)/(22) with `ψ − γ_d` replaced by `γ_d − ψ` and the sign of Φ fixed by the
 //! derivation (the printed Φ = [−U_d sin, U_d cos] would make β̂ converge to −β: the test that settles
 //! signs is that β̂ → atan2(v, u) under a constant current). On the paper's circle the crab angle
-//! reaches 40–50° and the small-angle form is biased; the default is therefore `tan-beta` (the
-//! comparison is in the issue note and the tests).
+//! reaches 40–50° and the small-angle form is biased; the default is therefore `tan-beta`. Measured
+//! (`tests/observer_closed_loop.rs`): on a straight line in a 0.3 m/s cross current (crab angle
+//! atan(0.3/0.5) = 30.96°) `tan-beta` settles to within 0.5° in 74 s with a last-60 s error of 0.000°,
+//! while `paper` stays 1.49° low (29.48°) and never settles to 0.5°; on the paper's circle the two differ
+//! by ≈ 0.15° (constant current) and ≈ 0.3° (Eq. 78) in mean absolute error, both dominated by the
+//! designed lag.
 //!
 //! # Discretisation
 //! At each guidance instant `t_k` the observer integrates (25) over one guidance period with the
@@ -275,5 +279,101 @@ impl SideslipObserver for Aekf {
             s_beta: self.core.s_theta(),
             lambda: self.core.lambda(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Rng;
+    use crate::path::{Circle, Path};
+    use crate::vrp::{error_rates, vrp_errors};
+
+    /// The tan-β model (22) reproduces the exact error rates of [`crate::vrp::error_rates`] (derived
+    /// independently there) with θ = v/u, for random poses and velocities; the paper form agrees to
+    /// second order in β (its error shrinks ≈ 4× when β halves).
+    #[test]
+    fn model_matches_exact_kinematics() {
+        let path = Circle::new([0.0, 0.0], 30.0).unwrap();
+        let mut rng = Rng::new(3);
+        for _ in 0..200 {
+            let eta = [
+                rng.uniform_in(-40.0, 40.0),
+                rng.uniform_in(-40.0, 40.0),
+                rng.uniform_in(-3.0, 3.0),
+            ];
+            let zeta = rng.uniform_in(0.0, 6.28);
+            let pt = path.eval(zeta);
+            let (ud, ex) = (0.5, 0.8);
+            let u = rng.uniform_in(0.1, 1.0);
+            let v = rng.uniform_in(-0.5, 0.5);
+            let r = rng.uniform_in(-0.2, 0.2);
+            let nu = [u, v, r];
+            let e = vrp_errors(&eta, &pt, ex, ud, 0.0);
+            let exact = error_rates(&e, eta[2], &nu, ex, ud);
+            let (a, phi, bp) =
+                Aekf::model(AekfParametrisation::TanBeta, e.gamma_d, eta[2], &nu, ud, ex);
+            let th = v / u;
+            for i in 0..2 {
+                let m = a[i][0] * e.x_e + a[i][1] * e.y_e + phi[i] + bp[i] * th;
+                assert!((m - exact[i]).abs() < 1e-12, "row {i}: {m} vs {}", exact[i]);
+            }
+        }
+        // Paper form on the path (a = β, U = U_d, ε = 0) is exact; off it the error is O(β·mismatch).
+        let model_err = |beta: f64| {
+            let (ud, ex, psi) = (0.5, 0.8, 0.3);
+            let gamma_d = psi + beta + 0.1; // heading 0.1 rad off the tracking attitude
+            let nu = [0.55 * beta.cos(), 0.55 * beta.sin(), 0.0];
+            let e = crate::vrp::VrpErrors {
+                gamma_d,
+                ..Default::default()
+            };
+            let exact = error_rates(&e, psi, &nu, ex, ud);
+            let (_, phi, bp) = Aekf::model(AekfParametrisation::Paper, gamma_d, psi, &nu, ud, ex);
+            ((phi[0] + bp[0] * beta - exact[0]).powi(2)
+                + (phi[1] + bp[1] * beta - exact[1]).powi(2))
+            .sqrt()
+        };
+        let (e1, e2) = (model_err(0.2), model_err(0.1));
+        assert!(
+            e1 / e2 > 1.8,
+            "paper-form error ratio {} ({e1}, {e2})",
+            e1 / e2
+        );
+        // On the path (a = β, U = U_d, ε = 0) the corrected form is consistent to O(β²); the printed
+        // sign of Φ would leave a residual ≈ 2·U_d·β.
+        let beta: f64 = 0.1;
+        let nu = [0.5 * beta.cos(), 0.5 * beta.sin(), 0.0];
+        let (_, phi, bp) = Aekf::model(AekfParametrisation::Paper, 0.3 + beta, 0.3, &nu, 0.5, 0.8);
+        let on_path = (phi[0] + bp[0] * beta).hypot(phi[1] + bp[1] * beta);
+        let printed = (phi[0] - bp[0] * beta).hypot(phi[1] - bp[1] * beta);
+        assert!(printed > 0.9 * 2.0 * 0.5 * beta, "{printed}");
+        assert!(on_path < 5e-3, "{on_path}");
+    }
+
+    #[test]
+    fn settings_errors_name_the_field() {
+        let s = AekfSettings {
+            rho_beta: -1.0,
+            ..AekfSettings::default()
+        };
+        match Aekf::new(s) {
+            Err(ConfigError::OutOfRange { field, .. }) => {
+                assert_eq!(field, "observer.aekf.rho_beta")
+            }
+            other => panic!("{other:?}"),
+        }
+        let s = AekfSettings {
+            s_beta0: 0.0,
+            ..AekfSettings::default()
+        };
+        assert!(
+            matches!(Aekf::new(s), Err(ConfigError::OutOfRange { field, .. }) if field == "observer.aekf.s_beta0")
+        );
+        let s = AekfSettings {
+            beta0_deg: 90.0,
+            ..AekfSettings::default()
+        };
+        assert!(Aekf::new(s).is_err());
     }
 }
