@@ -187,7 +187,18 @@ fn step_and_ramp_on_perturbed_plant_nasmc_vs_pi() {
 fn closed_loop(kind: &str) -> (Vec<Sample>, f64, f64) {
     let mut s = Scenario::preset("paper-varying-current").unwrap();
     s.guidance.law = "lyapunov".into();
-    s.inner_loop.kind = kind.into();
+    if kind == "pi-matched" {
+        // PI with the NASMC's linear action: P = λ + k, I = λ·k (s = e + λ∫e, τ ∋ −λe − k s).
+        s.inner_loop.kind = "pi".into();
+        s.inner_loop.pi = PiGains {
+            kp_u: 2.1,
+            ki_u: 0.2,
+            kp_r: 3.2,
+            ki_r: 0.6,
+        };
+    } else {
+        s.inner_loop.kind = kind.into();
+    }
     let mut sim = s.build().unwrap();
     let mut rec = MemoryRecorder::default();
     let sum = sim.run_for(s.duration, &mut rec).unwrap();
@@ -200,11 +211,13 @@ fn closed_loop(kind: &str) -> (Vec<Sample>, f64, f64) {
 }
 
 /// (b) Paper scenario (ii) (time-varying current, Eq. 78), the auxiliary law (43) steering (the LNMPC is
-/// not on this branch), AEKF on: NASMC's RMS u_e and r_e are below PI's.
+/// not on this branch), AEKF on: NASMC's RMS u_e and r_e are below PI's, both with the foundation's
+/// default PI gains and with PI gains matched to the NASMC's linear part (so the difference is the
+/// adaptive part, not a higher bandwidth).
 #[test]
 fn scenario_ii_with_current_nasmc_beats_pi() {
     let mut res = vec![];
-    for kind in ["nasmc", "pi"] {
+    for kind in ["nasmc", "pi", "pi-matched"] {
         let (xs, fs, fy) = closed_loop(kind);
         // u_e, r_e as in the CSV: measured minus the reference in force over the next guidance period.
         let w: Vec<&Sample> = xs.iter().filter(|s| s.t >= 30.0).collect();
@@ -229,7 +242,9 @@ fn scenario_ii_with_current_nasmc_beats_pi() {
         );
         res.push((ru, rr));
     }
-    assert!(res[0].0 < res[1].0 && res[0].1 < res[1].1, "{res:?}");
+    for k in 1..3 {
+        assert!(res[0].0 < res[k].0 && res[0].1 < res[k].1, "{res:?}");
+    }
 }
 
 /// (d) Chattering: RMS of the applied torque's step-to-step change (100 Hz), boundary layer vs raw
