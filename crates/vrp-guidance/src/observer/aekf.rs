@@ -302,7 +302,7 @@ mod tests {
                 rng.uniform_in(-40.0, 40.0),
                 rng.uniform_in(-3.0, 3.0),
             ];
-            let zeta = rng.uniform_in(0.0, 6.28);
+            let zeta = rng.uniform_in(0.0, std::f64::consts::TAU);
             let pt = path.eval(zeta);
             let (ud, ex) = (0.5, 0.8);
             let u = rng.uniform_in(0.1, 1.0);
