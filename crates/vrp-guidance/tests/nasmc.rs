@@ -107,6 +107,19 @@ fn loops() -> Vec<(&'static str, Box<dyn InnerLoop>)> {
             "pi",
             Box::new(PiInnerLoop::new(PiGains::default(), nominal())),
         ),
+        // PI with the NASMC's linear action (P = λ + k, I = λ·k): the adaptive part is the difference.
+        (
+            "pi-matched",
+            Box::new(PiInnerLoop::new(
+                PiGains {
+                    kp_u: 2.1,
+                    ki_u: 0.2,
+                    kp_r: 3.2,
+                    ki_r: 0.6,
+                },
+                nominal(),
+            )),
+        ),
     ]
 }
 
@@ -163,21 +176,27 @@ fn step_and_ramp_on_perturbed_plant_nasmc_vs_pi() {
                 println!("mass {mf:+}, damping {df:+}, {name}: {lname} RMS u_e {ru:.5} m/s, r_e {rr:.5} rad/s");
                 res.push((ru, rr));
             }
-            all.push((mf, df, *name, res[0], res[1]));
+            all.push((mf, df, *name, res[0], res[1], res[2]));
         }
     }
     // The surge channel carries the quadratic damping the nominal model lacks: the adaptive loop must
     // beat the PI there in every case. In yaw both loops are within a few 1e-4 rad/s after the
     // transient; require both to track to < 2e-3 rad/s (0.11 deg/s) rather than a winner.
-    for (mf, df, name, n, p) in &all {
-        assert!(
-            n.0 < p.0,
-            "{mf} {df} {name}: NASMC u_e {} not below PI {}",
-            n.0,
-            p.0
+    for (mf, df, name, n, p, pm) in &all {
+        println!(
+            "{mf} {df} {name}: u_e NASMC/PI {:.2}, NASMC/PI-matched {:.2}",
+            n.0 / p.0,
+            n.0 / pm.0
         );
         assert!(
-            n.1 < 2e-3 && p.1 < 2e-3,
+            n.0 < p.0 && n.0 < pm.0,
+            "{mf} {df} {name}: NASMC u_e {} not below PI {} / PI-matched {}",
+            n.0,
+            p.0,
+            pm.0
+        );
+        assert!(
+            n.1 < 2e-3 && p.1 < 2e-3 && pm.1 < 2e-3,
             "{mf} {df} {name}: r_e NASMC {} PI {}",
             n.1,
             p.1

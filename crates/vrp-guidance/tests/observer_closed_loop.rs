@@ -192,6 +192,8 @@ fn day_long_run_keeps_gains_positive_definite_and_bounded() {
     let mut s = Scenario::preset("paper-varying-current").unwrap();
     s.duration = 86_400.0;
     s.rates.record_every = 10;
+    // Start S_ε away from its equilibrium Σ/ρ_ε = 0.24 I (anisotropic), so boundedness is not trivial.
+    s.observer.aekf.s_eps0 = Some([1.0, 0.05]);
     let mut sim = s.build().unwrap();
     let (mut min_eig, mut max_eig) = (f64::INFINITY, 0.0f64);
     let (mut min_sb, mut max_sb) = (f64::INFINITY, 0.0f64);
@@ -224,8 +226,18 @@ fn day_long_run_keeps_gains_positive_definite_and_bounded() {
         100.0 * summary.surge_saturated_steps as f64 / summary.inner_steps as f64,
         100.0 * summary.yaw_saturated_steps as f64 / summary.inner_steps as f64,
     );
-    // S_ε → Σ/ρ_ε = 0.24 I exactly for skew A; S_β ≤ max ΛᵀΣΛ/ρ_β.
-    assert!(min_eig > 0.2 && max_eig < 0.3);
+    // S_ε stays between its initial eigenvalues and converges to Σ/ρ_ε = 0.24 I (skew A);
+    // S_β ≤ max ΛᵀΣΛ/ρ_β.
+    assert!(
+        min_eig > 0.04 && max_eig <= 1.0 + 1e-9,
+        "[{min_eig}, {max_eig}]"
+    );
+    let last = sim.last_sample().unwrap().observer.unwrap().s_eps;
+    assert!(
+        (last[0][0] - 0.24).abs() < 1e-9
+            && (last[1][1] - 0.24).abs() < 1e-9
+            && last[0][1].abs() < 1e-9
+    );
     assert!(min_sb > 1e-3 && max_sb < 10.0);
     assert!(max_adapt.is_finite() && max_adapt <= 1.0);
     assert!(max_s < 1.0);
