@@ -171,6 +171,12 @@ fn circle_lag_matches_forgetting_rate() {
                 mae_lp.to_degrees(),
                 1.0 / s.observer.aekf.rho_beta
             );
+            // For a pure sinusoid at the lap frequency ω = U_d/R the same filter delays by atan(ω/ρ)/ω.
+            let (w_lap, rho) = (s.reference.ud / 30.0, s.observer.aekf.rho_beta);
+            println!(
+                "  first-order delay at the lap frequency: {:.1} s",
+                (w_lap / rho).atan() / w_lap
+            );
             if p == AekfParametrisation::TanBeta {
                 assert!(
                     (lag - lag_pred).abs() <= 0.3 * lag_pred + 2.0,
