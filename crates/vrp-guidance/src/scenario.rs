@@ -5,12 +5,12 @@
 //! Angles in scenario files are in degrees where the field name ends in `_deg`; they are converted
 //! to radians once, here. Unknown fields are rejected.
 
-use crate::control::{InnerLoop, PiGains, PiInnerLoop};
+use crate::control::{InnerLoop, NasmcInnerLoop, NasmcSettings, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
 use crate::guidance::{Guidance, InputBox, LnmpcGuidance, LyapunovGains, LyapunovLaw, Reference};
 use crate::solver::LnmpcSettings;
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
-use crate::observer::SideslipObserver;
+use crate::observer::{Aekf, AekfSettings, SideslipObserver};
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
 use crate::sim::{Rates, Simulation, SimulationParts};
 use crate::ConfigError;
@@ -417,6 +417,8 @@ pub struct InnerLoopConfig {
     pub kind: String,
     /// PI gains.
     pub pi: PiGains,
+    /// Neural adaptive sliding-mode settings (used when `kind = "nasmc"`).
+    pub nasmc: NasmcSettings,
 }
 
 impl Default for InnerLoopConfig {
@@ -424,6 +426,7 @@ impl Default for InnerLoopConfig {
         Self {
             kind: "pi".into(),
             pi: PiGains::default(),
+            nasmc: NasmcSettings::default(),
         }
     }
 }
@@ -434,12 +437,15 @@ impl Default for InnerLoopConfig {
 pub struct ObserverConfig {
     /// Observer name; see [`OBSERVERS`]. Default `none`.
     pub kind: String,
+    /// AEKF settings (used when `kind = "aekf"`).
+    pub aekf: AekfSettings,
 }
 
 impl Default for ObserverConfig {
     fn default() -> Self {
         Self {
             kind: "none".into(),
+            aekf: AekfSettings::default(),
         }
     }
 }
@@ -457,13 +463,25 @@ pub const GUIDANCE_LAWS: &[(&str, &str)] = &[
 ];
 
 /// Inner loops by name.
-pub const INNER_LOOPS: &[(&str, &str)] = &[(
-    "pi",
-    "model-based PI speed / yaw-rate loop on the nominal model",
-)];
+pub const INNER_LOOPS: &[(&str, &str)] = &[
+    (
+        "pi",
+        "model-based PI speed / yaw-rate loop on the nominal model",
+    ),
+    (
+        "nasmc",
+        "neural adaptive sliding-mode loop, paper Eqs. (63)-(72), boundary layer and sigma-modification",
+    ),
+];
 
 /// Sideslip observers by name.
-pub const OBSERVERS: &[(&str, &str)] = &[("none", "no observer: beta_hat = 0")];
+pub const OBSERVERS: &[(&str, &str)] = &[
+    ("none", "no observer: beta_hat = 0"),
+    (
+        "aekf",
+        "adaptive Kalman-like sideslip observer, paper Eq. (25), on the exact VRP kinematics",
+    ),
+];
 
 /// Built-in scenario presets by name, with a description.
 pub const PRESETS: &[(&str, &str)] = &[
@@ -486,12 +504,21 @@ fn unknown(field: &str, name: &str, list: &[(&str, &str)]) -> ConfigError {
 impl Scenario {
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
-        // The paper's law: the LNMPC (Eq. 39) with its default settings.
+        // The paper's architecture (Fig. 2): AEKF sideslip observer (Eq. 25) feeding the LNMPC
+        // guidance law (Eq. 39), neural adaptive sliding-mode inner loop (Eqs. 63-72).
         let base = Scenario {
             duration: 370.0,
             guidance: GuidanceConfig {
                 law: "lnmpc".into(),
                 ..GuidanceConfig::default()
+            },
+            observer: ObserverConfig {
+                kind: "aekf".into(),
+                ..ObserverConfig::default()
+            },
+            inner_loop: InnerLoopConfig {
+                kind: "nasmc".into(),
+                ..InnerLoopConfig::default()
             },
             ..Scenario::default()
         };
@@ -634,6 +661,7 @@ impl Scenario {
                 self.inner_loop.pi.validate()?;
                 Ok(Box::new(PiInnerLoop::new(self.inner_loop.pi, model)))
             }
+            "nasmc" => Ok(Box::new(NasmcInnerLoop::new(self.inner_loop.nasmc, model)?)),
             other => Err(unknown("inner_loop.kind", other, INNER_LOOPS)),
         }
     }
@@ -642,6 +670,7 @@ impl Scenario {
     pub fn build_observer(&self) -> Result<Option<Box<dyn SideslipObserver>>, ConfigError> {
         match self.observer.kind.as_str() {
             "none" => Ok(None),
+            "aekf" => Ok(Some(Box::new(Aekf::new(self.observer.aekf)?))),
             other => Err(unknown("observer.kind", other, OBSERVERS)),
         }
     }
