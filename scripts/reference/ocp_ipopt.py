@@ -22,7 +22,10 @@ Several starts per state (auxiliary-law rollout, steady input, zeros; two more s
 sequences for clf = all); the best
 objective is kept and every local minimum found is listed, so the Rust test compares against the better one.
 
-Usage: python3 scripts/reference/ocp_ipopt.py [--out PATH] [--quick]
+Usage (the committed fixtures):
+  python3 scripts/reference/ocp_ipopt.py --clf first off
+  python3 scripts/reference/ocp_ipopt.py --clf all --max-iter 500 \
+      --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_clf_all.json
 """
 import argparse
 import json
@@ -91,7 +94,7 @@ def aux_np(chi, s):
 
 
 class Ocp:
-    def __init__(self, s, cost_form, clf, psid):
+    def __init__(self, s, cost_form, clf, psid, max_iter=3000):
         self.s, self.cost_form, self.clf, self.psid = s, cost_form, clf, psid
         N = s["horizon_steps"]
         opti = ca.Opti()
@@ -123,7 +126,7 @@ class Ocp:
             J += ca.mtimes([X[:, N].T, P, X[:, N]])
         opti.minimize(J)
         opti.solver("ipopt", {"print_time": False},
-                    {"tol": 1e-10, "acceptable_tol": 1e-10, "acceptable_iter": 0, "max_iter": 3000,
+                    {"tol": 1e-10, "acceptable_tol": 1e-10, "acceptable_iter": 0, "max_iter": max_iter,
                      "print_level": 0, "sb": "yes", "mu_strategy": "adaptive", "bound_relax_factor": 0.0,
                      "constr_viol_tol": 1e-12})
         self.opti, self.X, self.U, self.S, self.x0, self.J = opti, X, U, S, x0, J
@@ -188,6 +191,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=DEFAULT_OUT)
     ap.add_argument("--quick", action="store_true", help="5 states only (smoke test)")
+    ap.add_argument("--clf", nargs="+", default=["first", "all", "off"], help="CLF options to run")
+    ap.add_argument("--max-iter", type=int, default=3000, help="IPOPT iteration limit")
     a = ap.parse_args()
     sts = states()
     if a.quick:
@@ -195,16 +200,17 @@ def main():
     ud = BASE["ud"]
     cases = []
     for cost_form in ("paper", "deviation"):
-        for clf in ("first", "all", "off"):
+        for clf in a.clf:
             for psid in (ud / 30.0, 0.0):
                 cases.append(dict(cost_form=cost_form, clf=clf, psid_dot=psid, terminal_diag=None))
-    cases.append(dict(cost_form="paper", clf="first", psid_dot=ud / 30.0, terminal_diag=[10.0, 10.0, 10.0]))
+    if "first" in a.clf:
+        cases.append(dict(cost_form="paper", clf="first", psid_dot=ud / 30.0, terminal_diag=[10.0, 10.0, 10.0]))
     result = dict(generator="scripts/reference/ocp_ipopt.py", casadi=ca.__version__, ipopt_tol=1e-10,
                   base_settings=BASE, states=sts, cases=[])
     rng = np.random.default_rng(7)
     for c in cases:
         s = dict(BASE); s["terminal_diag"] = c["terminal_diag"]
-        ocp = Ocp(s, c["cost_form"], c["clf"], c["psid_dot"])
+        ocp = Ocp(s, c["cost_form"], c["clf"], c["psid_dot"], a.max_iter)
         sols = []
         n_multi = 0
         for chi0 in sts:

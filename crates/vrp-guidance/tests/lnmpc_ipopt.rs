@@ -14,7 +14,10 @@ use vrp_guidance::solver::{
     ClfMode, CostForm, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem,
 };
 
+/// `clf = first | off` (and one case with a terminal weight).
 const FIXTURE: &str = include_str!("fixtures/lnmpc_ipopt.json");
+/// `clf = all` (IPOPT limited to 500 iterations there: the clipped h makes the constraint non-smooth).
+const FIXTURE_ALL: &str = include_str!("fixtures/lnmpc_ipopt_clf_all.json");
 /// Largest tolerated share of CLF-all states where our local minimum is worse than IPOPT's best.
 const ALL_WORSE_MAX: f64 = 0.25;
 
@@ -25,7 +28,9 @@ fn f(v: &Value) -> f64 {
 #[test]
 fn converged_mode_matches_ipopt_on_every_case() {
     let doc: Value = serde_json::from_str(FIXTURE).unwrap();
+    let doc_all: Value = serde_json::from_str(FIXTURE_ALL).unwrap();
     let base = &doc["base_settings"];
+    assert_eq!(base, &doc_all["base_settings"]);
     let params = OcpParams {
         ud: f(&base["ud"]),
         ex: f(&base["ex"]),
@@ -43,7 +48,12 @@ fn converged_mode_matches_ipopt_on_every_case() {
     let mut failures = Vec::new();
     let mut all_worse = 0usize;
     let mut all_total = 0usize;
-    for case in doc["cases"].as_array().unwrap() {
+    let cases = doc["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(doc_all["cases"].as_array().unwrap());
+    for case in cases {
         let cost_form = match case["cost_form"].as_str().unwrap() {
             "paper" => CostForm::Paper,
             _ => CostForm::Deviation,
