@@ -14,6 +14,7 @@ use vrp_guidance::sim::{MemoryRecorder, Sample};
 #[derive(Debug, Clone, Copy)]
 struct Metrics {
     last_ye: f64,
+    last_peak_ye: f64,
     last_psie_deg: f64,
     last_heading_vs_true_deg: f64,
     iae: [f64; 2],
@@ -62,6 +63,7 @@ fn run(preset: &str, law: &str) -> (Vec<Sample>, Metrics) {
     let ex = s.reference.ex;
     let m = Metrics {
         last_ye: mean(&|x| x.errors.y_e.abs(), &last),
+        last_peak_ye: last.iter().map(|x| x.errors.y_e.abs()).fold(0.0, f64::max),
         last_psie_deg: mean(&|x| x.errors.psi_e.abs(), &last).to_degrees(),
         last_heading_vs_true_deg: mean(
             &|x| ssa(x.errors.gamma_d - x.beta_true - x.eta[2]).abs(),
@@ -74,9 +76,7 @@ fn run(preset: &str, law: &str) -> (Vec<Sample>, Metrics) {
         window_mean_ye,
         offset_deg: (om.to_degrees(), osd.to_degrees()),
         off_equilibrium_deg: mean(
-            &|x| {
-                ssa(x.eta[2] - x.errors.gamma_d + (x.nu[1] + ex * x.nu[2]).atan2(x.nu[0])).abs()
-            },
+            &|x| ssa(x.eta[2] - x.errors.gamma_d + (x.nu[1] + ex * x.nu[2]).atan2(x.nu[0])).abs(),
             &last,
         )
         .to_degrees(),
@@ -89,13 +89,13 @@ fn baselines_on_both_paper_presets() {
     let laws = ["lyapunov", "vrp-pi", "ao-los", "plos", "ilos", "alos"];
     let mut table = Vec::new();
     for preset in ["paper-constant-current", "paper-varying-current"] {
-        println!("\n{preset}: last 100 s mean |y_e| (m), |ψ_e| (deg), |γ_d−β−ψ| (deg); IAE/ISE/ITAE of x_e, y_e (/5 m); mean |y_e| in [70,170), [170,270), [270,370) s");
+        println!("\n{preset}: last 100 s mean |y_e| (m) (peak), |ψ_e| (deg), |γ_d−β−ψ| (deg); IAE/ISE/ITAE of x_e, y_e (/5 m); mean |y_e| in [70,170), [170,270), [270,370) s");
         for law in laws {
             let (samples, m) = run(preset, law);
             assert!(samples.iter().all(|x| x.errors.y_e.is_finite()));
             println!(
-                "  {law:8} |y_e| {:.3}  |ψ_e| {:5.2}  |γ_d−β−ψ| {:5.2}  IAE {:6.2} {:6.2}  ISE {:6.2} {:6.2}  ITAE {:7.0} {:7.0}  windows {:.2} {:.2} {:.2}  ψ−γ_d {:6.2}±{:5.2}  off-eq {:5.2}",
-                m.last_ye, m.last_psie_deg, m.last_heading_vs_true_deg, m.iae[0], m.iae[1], m.ise[0], m.ise[1],
+                "  {law:8} |y_e| {:.3} (peak {:.2})  |ψ_e| {:5.2}  |γ_d−β−ψ| {:5.2}  IAE {:6.2} {:6.2}  ISE {:6.2} {:6.2}  ITAE {:7.0} {:7.0}  windows {:.2} {:.2} {:.2}  ψ−γ_d {:6.2}±{:5.2}  off-eq {:5.2}",
+                m.last_ye, m.last_peak_ye, m.last_psie_deg, m.last_heading_vs_true_deg, m.iae[0], m.iae[1], m.ise[0], m.ise[1],
                 m.itae[0], m.itae[1], m.window_mean_ye[0], m.window_mean_ye[1], m.window_mean_ye[2],
                 m.offset_deg.0, m.offset_deg.1, m.off_equilibrium_deg
             );
@@ -105,17 +105,30 @@ fn baselines_on_both_paper_presets() {
     let get = |p: &str, l: &str| table.iter().find(|x| x.0 == p && x.1 == l).unwrap().2;
     // Every baseline stays bounded on both presets.
     for (p, l, m) in &table {
-        assert!(m.last_ye < 5.0, "{p} {l}: last-100 s mean |y_e| = {}", m.last_ye);
+        assert!(
+            m.last_ye < 5.0,
+            "{p} {l}: last-100 s mean |y_e| = {}",
+            m.last_ye
+        );
     }
     // Claim 1 (paper Sect. 6.2): under the constant current VRP-PI settles on the passive equilibrium
     // ψ = γ_d − β_VRP (the VRP's ground velocity tangent to the path), with small tracking errors.
     let pi_c = get("paper-constant-current", "vrp-pi");
     assert!(pi_c.off_equilibrium_deg < 2.0, "{pi_c:?}");
     assert!(pi_c.last_ye < 0.5, "{pi_c:?}");
-    // Claim 2: under the varying current VRP-PI's cross-track error grows over the run.
+    // Claim 2 (paper Sect. 6.3): under the varying current VRP-PI degrades sharply while AO-LOS stays
+    // bounded. Over a whole lap (370 s ≈ one lap ≈ 6 current periods, so the run is periodic after the
+    // transient; longer runs repeat the same numbers) we measure: PI's peak |y_e| in the last 100 s
+    // grows many-fold from the constant to the varying current, and AO-LOS's stays well below PI's.
     let pi_v = get("paper-varying-current", "vrp-pi");
+    let ao_v = get("paper-varying-current", "ao-los");
     assert!(
-        pi_v.window_mean_ye[2] > 2.0 * pi_v.window_mean_ye[0],
-        "{pi_v:?}"
+        pi_v.last_peak_ye > 5.0 * pi_c.last_peak_ye,
+        "{pi_c:?} {pi_v:?}"
     );
+    assert!(
+        ao_v.last_peak_ye < 0.5 * pi_v.last_peak_ye,
+        "{ao_v:?} {pi_v:?}"
+    );
+    assert!(ao_v.last_ye < pi_v.last_ye, "{ao_v:?} {pi_v:?}");
 }
