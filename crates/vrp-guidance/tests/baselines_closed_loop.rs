@@ -31,6 +31,10 @@ struct Metrics {
 fn run(preset: &str, law: &str) -> (Vec<Sample>, Metrics) {
     let mut s = Scenario::preset(preset).unwrap();
     s.guidance.law = law.into();
+    // The same inner loop for every law, and no external observer (VRP-PI has no sideslip
+    // compensation; AO-LOS and ALOS carry their own estimators), whatever the presets default to.
+    s.inner_loop.kind = "pi".into();
+    s.observer.kind = "none".into();
     let mut sim = s.build().unwrap();
     let mut rec = MemoryRecorder::default();
     sim.run_for(s.duration, &mut rec).unwrap();

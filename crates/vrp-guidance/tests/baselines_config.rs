@@ -28,10 +28,13 @@ fn field_of(e: ConfigError) -> String {
     }
 }
 
+/// (law, edit that breaks one setting, the field the error must name)
+type Case = (&'static str, Box<dyn Fn(&mut Scenario)>, &'static str);
+
 #[test]
 fn bad_settings_name_the_field() {
     let base = Scenario::preset("paper-varying-current").unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(&mut Scenario)>, &str)> = vec![
+    let cases: Vec<Case> = vec![
         (
             "vrp-pi",
             Box::new(|s| s.guidance.vrp_pi.i_ye = -0.1),
