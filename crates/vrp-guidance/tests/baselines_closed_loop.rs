@@ -124,6 +124,9 @@ fn baselines_on_both_paper_presets() {
     // bounded. Over a whole lap (370 s ≈ one lap ≈ 6 current periods, so the run is periodic after the
     // transient; longer runs repeat the same numbers) we measure: PI's peak |y_e| in the last 100 s
     // grows many-fold from the constant to the varying current, and AO-LOS's stays well below PI's.
+    // This holds with the PI inner loop used here. With the NASMC inner loop (branch lnmpc/main) it
+    // does not: VRP-PI then keeps last-100 s mean |y_e| ≈ 0.20 m (peak 0.37 m) under the varying
+    // current, below AO-LOS's 0.77 m — the degradation is the PI inner loop's, not VRP-PI's (issue-5 note).
     let pi_v = get("paper-varying-current", "vrp-pi");
     let ao_v = get("paper-varying-current", "ao-los");
     assert!(
