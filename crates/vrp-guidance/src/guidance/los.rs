@@ -50,7 +50,7 @@ pub struct IlosCore {
 }
 
 impl IlosCore {
-    /// One step: output ψ_d[k] = π_h − atan((y_e + κ y_int)/Δ) (rad, wrapped by ssa), then the update
+    /// One step: output `ψ_d[k] = π_h − atan((y_e + κ y_int)/Δ)` (rad, wrapped by ssa), then the update
     /// `y_int += h Δ y_e/(Δ² + (y_e + κ y_int)²)`; `h` (s).
     pub fn step(&mut self, pi_h: f64, y_e: f64, h: f64) -> f64 {
         let s = y_e + self.kappa * self.y_int;
@@ -74,7 +74,7 @@ pub struct AlosCore {
 }
 
 impl AlosCore {
-    /// One step: ψ_d[k] = π_h − β̂ − atan(y_e/Δ) (wrapped by ssa), then
+    /// One step: `ψ_d[k] = π_h − β̂ − atan(y_e/Δ)` (wrapped by ssa), then
     /// `β̂ ← sat(β̂ + h γ Δ y_e/√(Δ² + y_e²), −β̂_max, β̂_max)`.
     pub fn step(&mut self, pi_h: f64, y_e: f64, h: f64) -> f64 {
         let psi_d = ssa(pi_h - self.beta_hat - (y_e / self.delta).atan());
