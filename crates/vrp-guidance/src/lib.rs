@@ -16,6 +16,7 @@
 //! - [`vrp`]: VRP errors and their derivatives
 //! - [`observer`], [`guidance`], [`control`]: the three controller parts
 //! - [`sim`]: the closed-loop engine and recorders
+//! - [`metrics`]: performance indices of a run (IAE, ISE, ITAE, RMS, effort, saturation, solve times)
 //! - [`scenario`]: serialisable run descriptions, presets, builders
 
 #![deny(missing_docs)]
@@ -26,6 +27,7 @@ pub mod env;
 pub mod error;
 pub mod guidance;
 pub mod math;
+pub mod metrics;
 pub mod model;
 pub mod observer;
 pub mod path;

@@ -29,6 +29,9 @@ enum Command {
         /// The TOML file (or a preset name).
         file: String,
     },
+    /// Run the paper's whole simulation study (Sect. 6): scenarios (i) and (ii), the current-speed sweep,
+    /// the model-uncertainty Monte Carlo; write metrics, figures and DIR/report.md.
+    Reproduce(ReproduceArgs),
     /// Print a preset (or a file, with defaults filled in) as TOML.
     Show {
         /// Preset name or TOML file.
@@ -66,6 +69,54 @@ struct RunArgs {
     force: bool,
 }
 
+/// Which controllers `reproduce` compares.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ControllerSet {
+    /// The paper's: VRP-PI, LNMPC + AEKF, AO-LOS (NASMC inner loop); fails if a law is not built in.
+    Paper,
+    /// The paper's if every law is built in, else the development stand-ins (says which).
+    Auto,
+    /// Development stand-ins from the foundation (Lyapunov law + PI loop); not the paper's controllers.
+    Dev,
+}
+
+#[derive(clap::Args)]
+struct ReproduceArgs {
+    /// Output folder (replaced only with --force).
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Worker threads (default: the number of CPUs).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Short CI study: 60 s runs, V_c in {0, 0.25, 0.5}, 2 Monte Carlo draws.
+    #[arg(long)]
+    quick: bool,
+    /// Replace an existing output folder.
+    #[arg(long)]
+    force: bool,
+    /// Seed of the Monte Carlo draws and the scenarios (default 1).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Monte Carlo draws per current type (default 10; quick 2).
+    #[arg(long = "mc-count")]
+    mc_count: Option<usize>,
+    /// Half-width of the plant inertia and damping perturbation, as a fraction (default 0.2 = ±20 %).
+    #[arg(long = "mc-spread")]
+    mc_spread: Option<f64>,
+    /// Override the duration of every run (s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Also run Fossen's PLOS, ILOS and ALOS in scenarios (i) and (ii).
+    #[arg(long = "with-los")]
+    with_los: bool,
+    /// Controller set.
+    #[arg(long = "controller-set", value_enum, default_value = "paper")]
+    controller_set: ControllerSet,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+}
+
 fn main() {
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
@@ -77,6 +128,7 @@ fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run(args) => run(args),
+        Command::Reproduce(args) => reproduce(args),
         Command::Presets => {
             presets();
             Ok(())
@@ -193,5 +245,76 @@ fn run(args: RunArgs) -> Result<()> {
     }
     std::fs::rename(&tmp, &dir)?;
     eprintln!("wrote {}", dir.display());
+    Ok(())
+}
+
+fn reproduce(a: ReproduceArgs) -> Result<()> {
+    use vrpg::study::{dev_set, paper_set, Study, StudySettings};
+    let mut st = if a.quick {
+        StudySettings::quick()
+    } else {
+        StudySettings::full()
+    };
+    if let Some(s) = a.seed {
+        st.seed = s;
+    }
+    if let Some(n) = a.mc_count {
+        st.mc_count = n;
+    }
+    if let Some(f) = a.mc_spread {
+        st.mc_mass_spread = f;
+        st.mc_damping_spread = f;
+    }
+    if let Some(d) = a.duration {
+        st.duration = d;
+    }
+    let study = match a.controller_set {
+        ControllerSet::Paper => Study::new(st, paper_set(a.with_los))?,
+        ControllerSet::Dev => Study::new(st, dev_set())?,
+        ControllerSet::Auto => match Study::new(st.clone(), paper_set(a.with_los)) {
+            Ok(s) => {
+                eprintln!("reproduce: controller set: paper");
+                s
+            }
+            Err(e) => {
+                eprintln!("reproduce: the paper's controller set is not available ({e:#});\nreproduce: controller set: dev (stand-ins)");
+                Study::new(st, dev_set())?
+            }
+        },
+    };
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    if !a.quiet {
+        for kind in vrpg::study::CurrentKind::ALL {
+            let s = Scenario::preset(kind.preset()).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let c = s.current.build(s.seed).map_err(|e| anyhow::anyhow!("{e}"))?;
+            eprintln!("reproduce: {}: {}", kind.words(), c.describe());
+        }
+        eprintln!(
+            "reproduce: {} controllers, {} runs ({:.0} s simulated), {} threads -> {}",
+            study.controllers.len(),
+            study.jobs.len(),
+            study.simulated_seconds(),
+            jobs,
+            a.out.display()
+        );
+    }
+    let (_, wall) = vrpg::reproduce::run_study(
+        &study,
+        &vrpg::reproduce::RunOptions {
+            out: a.out.clone(),
+            jobs,
+            force: a.force,
+            progress: !a.quiet,
+        },
+    )?;
+    if !a.quiet {
+        eprintln!(
+            "reproduce: done in {:.2} s; report: {}",
+            wall.as_secs_f64(),
+            a.out.join("report.md").display()
+        );
+    }
     Ok(())
 }

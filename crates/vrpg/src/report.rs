@@ -1,0 +1,594 @@
+//! `report.md` and `report.html`: run configuration, the paper's findings with computed verdicts,
+//! metrics tables and the figures.
+//!
+//! The verdicts are computed from the metrics by the rules stated next to each one (never hard-coded):
+//!
+//! 1. *PI settles with a steady heading offset under constant current* (Sect. 6.1 (i)): the VRP-PI run of
+//!    scenario (i) has an RMS heading offset from the path tangent, `ssa(γ_d − ψ)`, of at least 5° over the
+//!    steady-state window while its cross-track error there stays within y_e,max = 5 m.
+//! 2. *LNMPC has lower IAE than PI at low current and approaches PI as the current grows* (Sect. 6.2,
+//!    Fig. 10): with IAE = IAE(x_e) + IAE(y_e) and ρ(V_c) = IAE_LNMPC / IAE_PI on the constant-current
+//!    sweep, ρ < 1 at every sweep speed ≤ 0.1 m/s and |1 − ρ| at the highest speed is smaller than at the
+//!    lowest.
+//! 3. *Under varying current PI degrades sharply while LNMPC stays bounded* (Fig. 11): on the
+//!    varying-current sweep the IAE growth from the lowest to the highest speed, G = IAE(V_max) − IAE(V_min),
+//!    of PI exceeds twice that of LNMPC, and LNMPC's steady-state max |y_e| at V_max is within 5 m.
+//! 4. *AO-LOS tracks slightly better than LNMPC under varying current* (Sect. 6.1 (ii)): IAE_AO-LOS /
+//!    IAE_LNMPC < 1 in scenario (ii).
+
+use crate::figures::FigureRecord;
+use crate::reproduce::RunResult;
+use crate::study::{CurrentKind, Group, Role, Study};
+use anyhow::Result;
+use base64::Engine;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Duration;
+use vrp_guidance::metrics::RunMetrics;
+
+/// Wall-clock facts about the run, for the report.
+#[derive(Debug, Clone, Copy)]
+pub struct RunInfo {
+    /// Worker threads.
+    pub jobs: usize,
+    /// Wall time of the simulations.
+    pub sim_wall: Duration,
+    /// Wall time including metrics and figures.
+    pub total_wall: Duration,
+}
+
+/// A report element, rendered to both Markdown and HTML.
+enum Block {
+    H(u8, String),
+    P(String),
+    List(Vec<String>),
+    Table(Vec<String>, Vec<Vec<String>>),
+    Figure(String, String),
+}
+
+/// The verdict on one of the paper's findings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// The finding, in the paper's words.
+    pub finding: String,
+    /// `Some(true)` reproduced, `Some(false)` not, `None` not evaluated.
+    pub reproduced: Option<bool>,
+    /// The deciding numbers.
+    pub evidence: String,
+    /// The rule applied.
+    pub rule: String,
+}
+
+impl Verdict {
+    fn word(&self) -> &'static str {
+        match self.reproduced {
+            Some(true) => "REPRODUCED",
+            Some(false) => "NOT REPRODUCED",
+            None => "NOT EVALUATED",
+        }
+    }
+}
+
+fn controller_with(study: &Study, role: Role) -> Option<usize> {
+    study.controllers.iter().position(|c| c.role == role)
+}
+
+fn metrics_of<'a>(
+    study: &Study,
+    results: &'a [RunResult],
+    group: Group,
+    kind: CurrentKind,
+    ci: usize,
+) -> Vec<(&'a RunResult, f64)> {
+    results
+        .iter()
+        .filter(|r| {
+            let j = &study.jobs[r.job];
+            j.group == group && j.current == kind && j.controller == ci
+        })
+        .map(|r| (r, study.jobs[r.job].vc))
+        .collect()
+}
+
+fn scenario_metrics<'a>(
+    study: &Study,
+    results: &'a [RunResult],
+    kind: CurrentKind,
+    ci: usize,
+) -> Option<&'a RunMetrics> {
+    metrics_of(study, results, Group::Scenario, kind, ci)
+        .first()
+        .map(|(r, _)| &r.metrics)
+}
+
+/// (V_c, metrics) of the sweep, scenario run spliced in, sorted by V_c.
+fn sweep<'a>(
+    study: &Study,
+    results: &'a [RunResult],
+    kind: CurrentKind,
+    ci: usize,
+) -> Vec<(f64, &'a RunMetrics)> {
+    study
+        .sweep_jobs(kind, ci)
+        .iter()
+        .filter_map(|j| {
+            results
+                .iter()
+                .find(|r| r.job == j.index)
+                .map(|r| (j.vc, &r.metrics))
+        })
+        .collect()
+}
+
+fn missing(finding: &str, rule: &str, who: &str) -> Verdict {
+    Verdict {
+        finding: finding.into(),
+        reproduced: None,
+        evidence: format!("no {who} controller in this study's controller set"),
+        rule: rule.into(),
+    }
+}
+
+/// Compute the four verdicts of paper-notes §10 from the results.
+pub fn verdicts(study: &Study, results: &[RunResult]) -> Vec<Verdict> {
+    let pi = controller_with(study, Role::Pi);
+    let ln = controller_with(study, Role::Lnmpc);
+    let ao = controller_with(study, Role::AoLos);
+    let label = |i: usize| study.controllers[i].label.clone();
+    let mut out = Vec::new();
+
+    let f1 = "PI settles with a steady heading offset under constant current";
+    let r1 = "VRP-PI, scenario (i): steady-state RMS of ssa(γ_d − ψ) ≥ 5° and steady-state max |y_e| ≤ 5 m";
+    out.push(match pi.and_then(|p| scenario_metrics(study, results, CurrentKind::Constant, p)) {
+        None => missing(f1, r1, "VRP-PI"),
+        Some(m) => {
+            let off = m.ss_rms_heading_offset.to_degrees();
+            Verdict {
+                finding: f1.into(),
+                reproduced: Some(off >= 5.0 && m.ss_max_abs_y_e <= 5.0),
+                evidence: format!(
+                    "{}: steady-state ({:.0} s) RMS heading offset {:.1}°, mean |offset| {:.1}°, max |y_e| {:.3} m, mean y_e {:+.3} m",
+                    label(pi.unwrap_or(0)),
+                    m.steady_window,
+                    off,
+                    m.ss_mean_abs_heading_offset.to_degrees(),
+                    m.ss_max_abs_y_e,
+                    m.ss_mean_y_e
+                ),
+                rule: r1.into(),
+            }
+        }
+    });
+
+    let f2 = "LNMPC has lower IAE than PI at low current and approaches PI as current grows";
+    let r2 = "constant-current sweep, ρ = IAE_LNMPC/IAE_PI (IAE = IAE(x_e)+IAE(y_e)): ρ < 1 at every V_c ≤ 0.1 m/s, and |1−ρ(V_max)| < |1−ρ(V_min)|";
+    out.push(match (pi, ln) {
+        (Some(p), Some(l)) => {
+            let a = sweep(study, results, CurrentKind::Constant, p);
+            let b = sweep(study, results, CurrentKind::Constant, l);
+            let rho: Vec<(f64, f64)> = a
+                .iter()
+                .zip(b.iter())
+                .filter(|(x, y)| (x.0 - y.0).abs() < 1e-9)
+                .map(|(x, y)| (x.0, y.1.iae() / x.1.iae()))
+                .collect();
+            if rho.len() < 2 {
+                Verdict {
+                    finding: f2.into(),
+                    reproduced: None,
+                    evidence: "fewer than two common sweep points".into(),
+                    rule: r2.into(),
+                }
+            } else {
+                let low: Vec<&(f64, f64)> = rho.iter().filter(|x| x.0 <= 0.1 + 1e-9).collect();
+                let (first, last) = (rho[0], rho[rho.len() - 1]);
+                let ok = !low.is_empty()
+                    && low.iter().all(|x| x.1 < 1.0)
+                    && (1.0 - last.1).abs() < (1.0 - first.1).abs();
+                Verdict {
+                    finding: f2.into(),
+                    reproduced: Some(ok),
+                    evidence: format!(
+                        "ρ = {} ({} / {})",
+                        rho.iter()
+                            .map(|(v, r)| format!("{r:.3} at {v:.2} m/s"))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        label(l),
+                        label(p)
+                    ),
+                    rule: r2.into(),
+                }
+            }
+        }
+        (None, _) => missing(f2, r2, "VRP-PI"),
+        (_, None) => missing(f2, r2, "LNMPC"),
+    });
+
+    let f3 = "under varying current PI degrades sharply while LNMPC stays bounded";
+    let r3 = "varying-current sweep, G = IAE(V_max) − IAE(V_min): G_PI > 2·G_LNMPC and G_PI > 0, and LNMPC steady-state max |y_e| at V_max ≤ 5 m";
+    out.push(match (pi, ln) {
+        (Some(p), Some(l)) => {
+            let a = sweep(study, results, CurrentKind::Varying, p);
+            let b = sweep(study, results, CurrentKind::Varying, l);
+            match (a.first(), a.last(), b.first(), b.last()) {
+                (Some(a0), Some(a1), Some(b0), Some(b1)) if a.len() >= 2 => {
+                    let gp = a1.1.iae() - a0.1.iae();
+                    let gl = b1.1.iae() - b0.1.iae();
+                    let bounded = b1.1.ss_max_abs_y_e;
+                    Verdict {
+                        finding: f3.into(),
+                        reproduced: Some(gp > 0.0 && gp > 2.0 * gl && bounded <= 5.0),
+                        evidence: format!(
+                            "IAE growth {:.2}→{:.2} m/s: {} {:+.2} s ({:.2}→{:.2}), {} {:+.2} s ({:.2}→{:.2}); {} steady-state max |y_e| at {:.2} m/s = {:.3} m",
+                            a0.0, a1.0,
+                            label(p), gp, a0.1.iae(), a1.1.iae(),
+                            label(l), gl, b0.1.iae(), b1.1.iae(),
+                            label(l), b1.0, bounded
+                        ),
+                        rule: r3.into(),
+                    }
+                }
+                _ => Verdict {
+                    finding: f3.into(),
+                    reproduced: None,
+                    evidence: "fewer than two sweep points".into(),
+                    rule: r3.into(),
+                },
+            }
+        }
+        (None, _) => missing(f3, r3, "VRP-PI"),
+        (_, None) => missing(f3, r3, "LNMPC"),
+    });
+
+    let f4 = "AO-LOS tracks slightly better than LNMPC under varying current";
+    let r4 = "scenario (ii): IAE_AO-LOS / IAE_LNMPC < 1 (IAE = IAE(x_e)+IAE(y_e)); 'slightly' if the ratio is ≥ 0.7";
+    out.push(match (ao, ln) {
+        (Some(a), Some(l)) => {
+            match (
+                scenario_metrics(study, results, CurrentKind::Varying, a),
+                scenario_metrics(study, results, CurrentKind::Varying, l),
+            ) {
+                (Some(ma), Some(ml)) => {
+                    let q = ma.iae() / ml.iae();
+                    Verdict {
+                        finding: f4.into(),
+                        reproduced: Some(q < 1.0),
+                        evidence: format!(
+                            "IAE {} {:.3} s vs {} {:.3} s: ratio {:.3}{}; IAE(y_e) ratio {:.3}",
+                            label(a),
+                            ma.iae(),
+                            label(l),
+                            ml.iae(),
+                            q,
+                            if q < 0.7 { " (better by more than 'slightly')" } else { "" },
+                            ma.iae_y / ml.iae_y
+                        ),
+                        rule: r4.into(),
+                    }
+                }
+                _ => missing(f4, r4, "AO-LOS/LNMPC"),
+            }
+        }
+        (None, _) => missing(f4, r4, "AO-LOS"),
+        (_, None) => missing(f4, r4, "LNMPC"),
+    });
+    out
+}
+
+fn f3(v: f64) -> String {
+    format!("{v:.3}")
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let m = v.iter().sum::<f64>() / n;
+    let s = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    (m, s)
+}
+
+fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &RunInfo) -> Vec<Block> {
+    use Block::*;
+    let st = &study.settings;
+    let mut b = Vec::new();
+    b.push(H(1, "vrp-guidance: the paper's simulation study (Sect. 6), reproduced".into()));
+    let dev = study.controllers.iter().all(|c| c.law == "lyapunov");
+    if dev {
+        b.push(P("**Development controller set.** The paper's laws (LNMPC, VRP-PI, AO-LOS) were not built into this binary, so this study ran the stand-ins listed below. The verdicts below compare those stand-ins and say nothing about the paper.".into()));
+    }
+    if st.quick {
+        b.push(P(format!("**Quick mode** (`--quick`): {} s runs, {} sweep points, {} Monte Carlo draws. The paper's study is `vrpg reproduce` without `--quick`.", st.duration, st.sweep_speeds.len(), st.mc_count)));
+    }
+
+    b.push(H(2, "Findings of the paper (paper-notes §10)".into()));
+    let v = verdicts(study, results);
+    b.push(Table(
+        vec!["finding".into(), "verdict".into(), "deciding numbers".into(), "rule".into()],
+        v.iter()
+            .map(|x| vec![x.finding.clone(), format!("**{}**", x.word()), x.evidence.clone(), x.rule.clone()])
+            .collect(),
+    ));
+
+    b.push(H(2, "Run configuration".into()));
+    let sim_s = study.simulated_seconds();
+    b.push(List(vec![
+        format!("software: vrpg {} (vrp-guidance {})", env!("CARGO_PKG_VERSION"), env!("CARGO_PKG_VERSION")),
+        format!("seed: {} (Monte Carlo draws and every scenario's seed)", st.seed),
+        format!("duration: {} s per run; guidance period 0.1 s, plant step 0.01 s (scenario defaults)", st.duration),
+        "scenarios: `paper-constant-current` (0.3 m/s toward 30°) and `paper-varying-current` (0.3 m/s, direction 105°·sin(0.1 t) − 75°, Eq. 78); circle R = 30 m, U_d = 0.5 m/s, E_x = 0.8 m, start (20, 0) m, ψ0 = 0".into(),
+        format!("robustness sweep: V_c ∈ {{{}}} m/s, both current types", st.sweep_speeds.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ")),
+        format!(
+            "Monte Carlo: {} draws per current type, plant inertia and damping scaled by 1+δ with δ uniform in ±{:.0} % / ±{:.0} % (same draws for every controller; the controllers keep the nominal model)",
+            st.mc_count, st.mc_mass_spread * 100.0, st.mc_damping_spread * 100.0
+        ),
+        format!(
+            "indices: errors normalised by x_e,max = {} m, y_e,max = {} m; trapezoidal integration; steady state = last {} s",
+            st.metrics.xe_max, st.metrics.ye_max, st.metrics.steady_window
+        ),
+        format!(
+            "{} runs, {:.0} s simulated, {} worker threads: simulations {:.2} s wall, total (with figures) {:.2} s wall; {:.2} ms wall per simulated second per thread",
+            study.jobs.len(),
+            sim_s,
+            info.jobs,
+            info.sim_wall.as_secs_f64(),
+            info.total_wall.as_secs_f64(),
+            1e3 * info.sim_wall.as_secs_f64() * info.jobs as f64 / sim_s
+        ),
+    ]));
+    b.push(Table(
+        vec!["controller".into(), "role".into(), "guidance.law".into(), "observer.kind".into(), "inner_loop.kind".into(), "overrides".into(), "colour".into()],
+        study
+            .controllers
+            .iter()
+            .map(|c| {
+                vec![
+                    c.label.clone(),
+                    format!("{:?}", c.role),
+                    c.law.clone(),
+                    c.observer.clone(),
+                    c.inner_loop.clone(),
+                    c.overrides.trim().replace('\n', "; "),
+                    format!("#{:02x}{:02x}{:02x}", c.colour[0], c.colour[1], c.colour[2]),
+                ]
+            })
+            .collect(),
+    ));
+
+    for kind in CurrentKind::ALL {
+        b.push(H(2, format!("Scenario {}: {}", if kind == CurrentKind::Constant { "(i)" } else { "(ii)" }, kind.words())));
+        let head = [
+            "controller", "IAE x_e", "IAE y_e", "ISE x_e", "ISE y_e", "ITAE x_e", "ITAE y_e", "RMS y_e (m)", "max |y_e| (m)",
+            "RMS ψ_e (°)", "ss mean y_e (m)", "ss RMS ψ_e (°)", "ss RMS γ_d−ψ (°)", "∫τ_X² (N²s)", "∫τ_N² (N²m²s)", "sat X / N (%)",
+            "fallbacks", "solve p50/p99 (µs)",
+        ];
+        let rows = (0..study.controllers.len())
+            .filter_map(|ci| scenario_metrics(study, results, kind, ci).map(|m| (ci, m)))
+            .map(|(ci, m)| {
+                vec![
+                    study.controllers[ci].label.clone(),
+                    f3(m.iae_x), f3(m.iae_y), f3(m.ise_x), f3(m.ise_y), format!("{:.1}", m.itae_x), format!("{:.1}", m.itae_y),
+                    f3(m.rms_y_e), f3(m.max_abs_y_e), format!("{:.2}", m.rms_psi_e.to_degrees()),
+                    format!("{:+.3}", m.ss_mean_y_e), format!("{:.2}", m.ss_rms_psi_e.to_degrees()),
+                    format!("{:.2}", m.ss_rms_heading_offset.to_degrees()),
+                    format!("{:.4e}", m.effort_surge), format!("{:.4e}", m.effort_yaw),
+                    format!("{:.1} / {:.1}", 100.0 * m.sat_fraction_surge, 100.0 * m.sat_fraction_yaw),
+                    m.fallbacks.to_string(),
+                    m.solve_times.map(|s| format!("{:.0} / {:.0}", s.p50, s.p99)).unwrap_or_else(|| "–".into()),
+                ]
+            })
+            .collect();
+        b.push(Table(head.iter().map(|s| s.to_string()).collect(), rows));
+        b.push(P("IAE/ISE in s, ITAE in s² (errors normalised by 5 m); ss = steady state (last window); γ_d − ψ is the heading offset from the path tangent.".into()));
+    }
+
+    b.push(H(2, "Robustness sweep (IAE of x_e + y_e, s)".into()));
+    let compared: Vec<usize> = (0..study.controllers.len()).filter(|&i| study.controllers[i].role != Role::Extra).collect();
+    for kind in CurrentKind::ALL {
+        let mut head = vec![format!("V_c (m/s), {}", kind.words())];
+        head.extend(compared.iter().map(|&c| study.controllers[c].label.clone()));
+        let cols: Vec<Vec<(f64, &RunMetrics)>> = compared.iter().map(|&c| sweep(study, results, kind, c)).collect();
+        let rows = st
+            .sweep_speeds
+            .iter()
+            .map(|&v| {
+                let mut r = vec![format!("{v:.2}")];
+                for col in &cols {
+                    r.push(
+                        col.iter()
+                            .find(|x| (x.0 - v).abs() < 1e-9)
+                            .map(|x| format!("{:.3} ({:.3} + {:.3})", x.1.iae(), x.1.iae_x, x.1.iae_y))
+                            .unwrap_or_else(|| "–".into()),
+                    );
+                }
+                r
+            })
+            .collect();
+        b.push(Table(head, rows));
+    }
+
+    if st.mc_count > 0 {
+        b.push(H(2, "Model-uncertainty Monte Carlo".into()));
+        b.push(P(format!(
+            "Mean ± sample standard deviation (min – max) over {} draws; plant inertia and damping perturbed by up to ±{:.0} % / ±{:.0} %, V_c = 0.3 m/s.",
+            st.mc_count, st.mc_mass_spread * 100.0, st.mc_damping_spread * 100.0
+        )));
+        type F = fn(&RunMetrics) -> f64;
+        let idx: [(&str, F); 6] = [
+            ("IAE x_e", |m| m.iae_x),
+            ("IAE y_e", |m| m.iae_y),
+            ("ISE x_e + y_e", |m| m.ise_x + m.ise_y),
+            ("ITAE x_e + y_e", |m| m.itae_x + m.itae_y),
+            ("RMS y_e (m)", |m| m.rms_y_e),
+            ("ss max |y_e| (m)", |m| m.ss_max_abs_y_e),
+        ];
+        let mut head = vec!["current".to_string(), "controller".to_string()];
+        head.extend(idx.iter().map(|x| x.0.to_string()));
+        let mut rows = Vec::new();
+        for kind in CurrentKind::ALL {
+            for &ci in &compared {
+                let ms: Vec<&RunMetrics> = metrics_of(study, results, Group::MonteCarlo, kind, ci).iter().map(|x| &x.0.metrics).collect();
+                let mut r = vec![kind.key().to_string(), study.controllers[ci].label.clone()];
+                for (_, f) in idx {
+                    let vals: Vec<f64> = ms.iter().map(|m| f(m)).collect();
+                    let (m, s) = mean_std(&vals);
+                    let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    r.push(format!("{m:.3} ± {s:.3} ({lo:.3} – {hi:.3})"));
+                }
+                rows.push(r);
+            }
+        }
+        b.push(Table(head, rows));
+    }
+
+    b.push(H(2, "Figures".into()));
+    for f in figs {
+        b.push(Figure(f.name.clone(), f.caption.clone()));
+    }
+    b.push(H(2, "Files".into()));
+    b.push(List(vec![
+        "`metrics.csv`, `metrics.json`: every run's indices (deterministic for a given seed)".into(),
+        "`timing.csv`: wall time per run and guidance solve-time percentiles (wall clock, varies between runs)".into(),
+        "`study.json`: settings, controllers, every job's parameters".into(),
+        "`figures/`: PNG and SVG of every figure; `figures.json`: each figure's series and point counts".into(),
+        format!(
+            "`runs/<group>/<id>.csv`: time series of every run (scenario runs every guidance step, sweep and Monte Carlo runs every {}th)",
+            st.sweep_csv_every
+        ),
+    ]));
+    b
+}
+
+fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+fn to_md(blocks: &[Block]) -> String {
+    let mut o = String::new();
+    for b in blocks {
+        match b {
+            Block::H(n, t) => {
+                let _ = writeln!(o, "{} {t}\n", "#".repeat(*n as usize));
+            }
+            Block::P(t) => {
+                let _ = writeln!(o, "{t}\n");
+            }
+            Block::List(items) => {
+                for i in items {
+                    let _ = writeln!(o, "- {i}");
+                }
+                o.push('\n');
+            }
+            Block::Table(head, rows) => {
+                let _ = writeln!(o, "| {} |", head.iter().map(|h| md_cell(h)).collect::<Vec<_>>().join(" | "));
+                let _ = writeln!(o, "|{}|", vec!["---"; head.len()].join("|"));
+                for r in rows {
+                    let _ = writeln!(o, "| {} |", r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | "));
+                }
+                o.push('\n');
+            }
+            Block::Figure(name, cap) => {
+                let _ = writeln!(o, "![{cap}](figures/{name}.png)\n\n*{cap}* ([SVG](figures/{name}.svg))\n");
+            }
+        }
+    }
+    o
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Inline Markdown used in the report: `**bold**` and `` `code` `` only.
+fn inline(s: &str) -> String {
+    let mut out = String::new();
+    let e = esc(s);
+    let mut bold = false;
+    let mut code = false;
+    let mut rest = e.as_str();
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix("**") {
+            out.push_str(if bold { "</strong>" } else { "<strong>" });
+            bold = !bold;
+            rest = r;
+        } else if let Some(r) = rest.strip_prefix('`') {
+            out.push_str(if code { "</code>" } else { "<code>" });
+            code = !code;
+            rest = r;
+        } else {
+            let c = rest.chars().next().unwrap_or(' ');
+            out.push(c);
+            rest = &rest[c.len_utf8()..];
+        }
+    }
+    out
+}
+
+fn to_html(blocks: &[Block], fig_dir: &Path) -> Result<String> {
+    let mut o = String::from(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>vrp-guidance study report</title>\n<style>\
+body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:3px 6px;text-align:left}\
+th{background:#eee}figure{margin:1.5em 0}img{max-width:100%;border:1px solid #ddd}figcaption{font-style:italic}\
+code{background:#f4f4f4;padding:0 3px}</style></head><body>\n",
+    );
+    for b in blocks {
+        match b {
+            Block::H(n, t) => {
+                let _ = writeln!(o, "<h{n}>{}</h{n}>", inline(t));
+            }
+            Block::P(t) => {
+                let _ = writeln!(o, "<p>{}</p>", inline(t));
+            }
+            Block::List(items) => {
+                o.push_str("<ul>\n");
+                for i in items {
+                    let _ = writeln!(o, "<li>{}</li>", inline(i));
+                }
+                o.push_str("</ul>\n");
+            }
+            Block::Table(head, rows) => {
+                o.push_str("<table><tr>");
+                for h in head {
+                    let _ = write!(o, "<th>{}</th>", inline(h));
+                }
+                o.push_str("</tr>\n");
+                for r in rows {
+                    o.push_str("<tr>");
+                    for c in r {
+                        let _ = write!(o, "<td>{}</td>", inline(c));
+                    }
+                    o.push_str("</tr>\n");
+                }
+                o.push_str("</table>\n");
+            }
+            Block::Figure(name, cap) => {
+                let png = std::fs::read(fig_dir.join(format!("{name}.png")))?;
+                let b64 = base64::engine::general_purpose::STANDARD.encode(png);
+                let _ = writeln!(
+                    o,
+                    "<figure><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"><figcaption>{} (<a href=\"figures/{name}.svg\">SVG</a>)</figcaption></figure>",
+                    esc(cap),
+                    esc(cap)
+                );
+            }
+        }
+    }
+    o.push_str("</body></html>\n");
+    Ok(o)
+}
+
+/// Write `report.md` and `report.html` into `dir` (which holds `figures/`).
+pub fn write(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &RunInfo, dir: &Path) -> Result<()> {
+    let blocks = build(study, results, figs, info);
+    std::fs::write(dir.join("report.md"), to_md(&blocks))?;
+    std::fs::write(dir.join("report.html"), to_html(&blocks, &dir.join("figures"))?)?;
+    Ok(())
+}
