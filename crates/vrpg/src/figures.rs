@@ -76,6 +76,39 @@ struct Line {
     pts: Vec<(f64, f64)>,
     dashed: bool,
     markers: bool,
+    /// Draw the markers only (a scatter), no connecting line.
+    scatter: bool,
+    /// Break the line where consecutive values jump by more than this (wrapped angles), so a wrap at
+    /// ±180° is not drawn as a vertical stroke.
+    wrap_jump: Option<f64>,
+}
+
+/// Split `pts` into runs without jumps larger than `jump` in y.
+fn segments(pts: &[(f64, f64)], jump: Option<f64>) -> Vec<&[(f64, f64)]> {
+    let Some(j) = jump else {
+        return vec![pts];
+    };
+    let mut out = Vec::new();
+    let mut start = 0;
+    for k in 1..pts.len() {
+        if (pts[k].1 - pts[k - 1].1).abs() > j {
+            out.push(&pts[start..k]);
+            start = k;
+        }
+    }
+    out.push(&pts[start..]);
+    out
+}
+
+/// Tick labels without trailing zeros ("20" not "20.0", "0.05" not "0.05000000000000001").
+fn tick(v: &f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
 }
 
 /// One panel's contents.
@@ -137,6 +170,9 @@ fn draw_panel<DB: DrawingBackend>(
     let ((x0, x1), (y0, y1)) = extent(&p.lines, &p.marks);
     let (mut xr, mut yr) = if p.equal_aspect {
         (padded(x0, x1, 0.05), padded(y0, y1, 0.05))
+    } else if p.lines.iter().any(|l| l.markers || l.scatter) {
+        // Markers at the ends of the x range would be cut in half: pad x too.
+        (padded(x0, x1, 0.03), padded(y0, y1, 0.06))
     } else {
         ((x0, x1), padded(y0, y1, 0.06))
     };
@@ -171,6 +207,8 @@ fn draw_panel<DB: DrawingBackend>(
         .bold_line_style(RGBColor(205, 205, 205))
         .x_labels(8)
         .y_labels(6)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(perr)?;
     let mut rec = PanelRecord {
@@ -181,31 +219,55 @@ fn draw_panel<DB: DrawingBackend>(
         let width = if l.dashed { 1.6 * s } else { 2.0 * s };
         let style = l.colour.stroke_width(width.round().max(1.0) as u32);
         let legend_style = style;
-        if l.dashed {
+        if l.scatter {
+            let c = l.colour;
             chart
-                .draw_series(DashedLineSeries::new(
-                    l.pts.iter().copied(),
-                    (7.0 * s) as i32,
-                    (5.0 * s) as i32,
-                    style,
-                ))
+                .draw_series(
+                    l.pts
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), (4.0 * s) as i32, c.filled())),
+                )
                 .map_err(perr)?
                 .label(l.label.as_str())
-                .legend(move |(x, y)| {
-                    let d = (7.0 * s) as i32;
-                    let g = (5.0 * s) as i32;
+                .legend(move |(x, y)| Circle::new((x + (9.0 * s) as i32, y), (4.0 * s) as i32, c.filled()));
+            rec.series.push(SeriesRecord {
+                label: l.label.clone(),
+                points: l.pts.len(),
+            });
+            continue;
+        }
+        for (k, seg) in segments(&l.pts, l.wrap_jump).into_iter().enumerate() {
+            let anno = if l.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        seg.iter().copied(),
+                        (7.0 * s) as i32,
+                        (5.0 * s) as i32,
+                        style,
+                    ))
+                    .map_err(perr)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(seg.iter().copied(), style))
+                    .map_err(perr)?
+            };
+            if k > 0 {
+                continue; // one legend entry per line
+            }
+            let dashed = l.dashed;
+            anno.label(l.label.as_str()).legend(move |(x, y)| {
+                let d = (7.0 * s) as i32;
+                let g = (5.0 * s) as i32;
+                if dashed {
                     EmptyElement::at((x, y))
                         + PathElement::new(vec![(0, 0), (d, 0)], legend_style)
                         + PathElement::new(vec![(d + g, 0), (2 * d + g, 0)], legend_style)
-                });
-        } else {
-            chart
-                .draw_series(LineSeries::new(l.pts.iter().copied(), style))
-                .map_err(perr)?
-                .label(l.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + (19.0 * s) as i32, y)], legend_style)
-                });
+                } else {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (2 * d + g, 0)], legend_style)
+                        + PathElement::new(vec![(0, 0), (0, 0)], legend_style)
+                }
+            });
         }
         if l.markers {
             let c = l.colour;
@@ -303,6 +365,8 @@ fn line(c: &ControllerSpec, pts: Vec<(f64, f64)>) -> Line {
         pts,
         dashed: false,
         markers: false,
+        scatter: false,
+        wrap_jump: None,
     }
 }
 
@@ -345,6 +409,8 @@ fn trajectory_plot(study: &Study, runs: &[(&ControllerSpec, &[Sample])], kind: C
         pts: path_pts,
         dashed: true,
         markers: false,
+        scatter: false,
+        wrap_jump: None,
     }];
     for (c, s) in runs {
         lines.push(line(c, s.iter().map(|x| (x.eta[1], x.eta[0])).collect()));
@@ -386,6 +452,7 @@ fn sideslip_plot(runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: 
         for (c, s) in runs {
             let mut l = line(c, s.iter().map(|x| (x.t, x.beta_true.to_degrees())).collect());
             l.label = format!("{} β", c.label);
+            l.wrap_jump = Some(180.0);
             lines.push(l);
         }
     } else {
@@ -396,10 +463,12 @@ fn sideslip_plot(runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: 
                 s.iter().filter_map(|x| est(x).map(|b| (x.t, b.to_degrees()))).collect(),
             );
             l.label = format!("{} β̂", c.label);
+            l.wrap_jump = Some(180.0);
             lines.push(l);
             let mut t = line(c, s.iter().map(|x| (x.t, x.beta_true.to_degrees())).collect());
             t.label = format!("{} true β", c.label);
             t.dashed = true;
+            t.wrap_jump = Some(180.0);
             lines.push(t);
         }
     }
@@ -439,7 +508,13 @@ fn errors_plot(runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: u3
         .map(|(i, (title, y, f))| {
             let lines = runs
                 .iter()
-                .map(|(c, s)| line(c, s.iter().map(|x| (x.t, f(x))).collect()))
+                .map(|(c, s)| {
+                    let mut l = line(c, s.iter().map(|x| (x.t, f(x))).collect());
+                    if i == 2 {
+                        l.wrap_jump = Some(180.0); // ψ_e is wrapped to [−180°, 180°)
+                    }
+                    l
+                })
                 .collect();
             panel(title, "t (s)", y, lines, i == 0)
         })
@@ -530,7 +605,7 @@ fn monte_carlo_plot(study: &Study, results: &[RunResult]) -> Plot {
                     .collect();
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let mut l = line(c, pts);
-                l.markers = true;
+                l.scatter = true;
                 l
             })
             .collect();

@@ -383,7 +383,6 @@ impl Study {
     /// controller whose law, observer or inner loop is not built into this binary is an error naming it
     /// (never silently skipped).
     pub fn new(settings: StudySettings, controllers: Vec<ControllerSpec>) -> Result<Self> {
-        settings.validate()?;
         if controllers.is_empty() {
             bail!("the controller list is empty");
         }
@@ -418,6 +417,7 @@ impl Study {
                 names(INNER_LOOPS)
             );
         }
+        settings.validate()?;
         let mut jobs = Vec::new();
         let mut push = |group: Group,
                         kind: CurrentKind,

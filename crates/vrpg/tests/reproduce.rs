@@ -1,0 +1,226 @@
+//! `vrpg reproduce --quick` end to end: every expected file, figure data, determinism across runs and
+//! `--jobs`, overwrite protection.
+//!
+//! Uses `--controller-set auto`: the paper's controllers when this binary has them (after the guidance
+//! laws are merged), else the foundation stand-ins; the test prints which. Two quick studies run here
+//! (a few seconds each with the stand-ins; the LNMPC makes it slower, budget < 60 s for the file).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn vrpg() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vrpg"))
+}
+
+fn quick(out: &Path, jobs: usize) -> String {
+    let o = vrpg()
+        .args(["reproduce", "--quick", "--controller-set", "auto", "--seed", "7"])
+        .arg("--out")
+        .arg(out)
+        .args(["--jobs", &jobs.to_string()])
+        .output()
+        .expect("run vrpg");
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "vrpg reproduce failed:\n{err}");
+    err
+}
+
+/// Every file under `dir`, relative path → bytes.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// A run CSV without the `solve_time_us` column (wall clock, the one column that may differ).
+fn without_wall_clock(csv: &[u8]) -> String {
+    let text = String::from_utf8(csv.to_vec()).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = head.iter().position(|h| *h == "solve_time_us").unwrap();
+    std::iter::once(head.join(","))
+        .chain(lines.map(|l| {
+            let mut c: Vec<&str> = l.split(',').collect();
+            c.remove(k);
+            c.join(",")
+        }))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn quick_study_is_complete_deterministic_and_protected() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    let log = quick(&a, 2);
+    let set = if log.contains("controller set: dev") { "dev (stand-ins)" } else { "paper" };
+    println!("controller set used: {set}");
+    quick(&b, 1);
+
+    let ta = tree(&a);
+    let tb = tree(&b);
+    assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>(), "same file list");
+    assert!(!tmp.path().join(".a.partial").exists(), "no partial folder left behind");
+
+    // Every expected file exists and is non-empty.
+    for f in [
+        "report.md",
+        "report.html",
+        "metrics.csv",
+        "metrics.json",
+        "timing.csv",
+        "study.json",
+        "figures.json",
+    ] {
+        assert!(ta.get(Path::new(f)).is_some_and(|v| !v.is_empty()), "{f} missing or empty");
+    }
+    let study: serde_json::Value = serde_json::from_slice(&ta[Path::new("study.json")]).unwrap();
+    let jobs = study["jobs"].as_array().unwrap();
+    let n_ctrl = study["controllers"].as_array().unwrap().len();
+    let compared = study["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["role"] != "extra")
+        .count();
+    // Quick: 2 scenario runs per controller; 3 sweep speeds, none equal to 0.3 → 2 × 3 per compared
+    // controller; 2 Monte Carlo draws × 2 currents per compared controller.
+    assert_eq!(jobs.len(), 2 * n_ctrl + 2 * 3 * compared + 2 * 2 * compared);
+    for j in jobs {
+        let id = j["id"].as_str().unwrap();
+        let csv = ta
+            .get(&PathBuf::from(format!("runs/{id}.csv")))
+            .unwrap_or_else(|| panic!("no CSV for {id}"));
+        let rows = csv.split(|&c| c == b'\n').filter(|l| !l.is_empty()).count() - 1;
+        // 60 s at a 0.1 s guidance period = 600 samples; sweep/MC CSVs keep every 10th.
+        let expect = if j["group"] == "scenario" { 600 } else { 60 };
+        assert_eq!(rows, expect, "{id}: CSV rows");
+    }
+    let metrics: serde_json::Value = serde_json::from_slice(&ta[Path::new("metrics.json")]).unwrap();
+    assert_eq!(metrics["runs"].as_array().unwrap().len(), jobs.len());
+    let mcsv = String::from_utf8(ta[Path::new("metrics.csv")].clone()).unwrap();
+    assert_eq!(mcsv.lines().count(), jobs.len() + 1);
+
+    // Figures: both formats, non-empty, and each series has the expected number of points.
+    let figs: serde_json::Value = serde_json::from_slice(&ta[Path::new("figures.json")]).unwrap();
+    let figs = figs.as_array().unwrap();
+    let names: Vec<&str> = figs.iter().map(|f| f["name"].as_str().unwrap()).collect();
+    for stem in [
+        "fig04_trajectories_constant",
+        "fig05_sideslip_constant",
+        "fig06_errors_constant",
+        "fig07_trajectories_varying",
+        "fig08_sideslip_varying",
+        "fig09_errors_varying",
+        "fig10_robustness_constant",
+        "fig11_robustness_varying",
+        "fig12_monte_carlo",
+    ] {
+        assert!(names.contains(&stem), "figure {stem} not drawn");
+        for ext in ["png", "svg"] {
+            let f = PathBuf::from(format!("figures/{stem}.{ext}"));
+            assert!(ta.get(&f).is_some_and(|v| v.len() > 1000), "{} missing or tiny", f.display());
+        }
+    }
+    assert!(ta[Path::new("figures/fig04_trajectories_constant.png")].starts_with(b"\x89PNG"));
+    for f in figs {
+        let name = f["name"].as_str().unwrap();
+        for p in f["panels"].as_array().unwrap() {
+            let series = p["series"].as_array().unwrap();
+            let count = |label: &str| {
+                series
+                    .iter()
+                    .find(|s| s["label"] == label)
+                    .map(|s| s["points"].as_u64().unwrap())
+            };
+            let ctrl_series: Vec<u64> = series
+                .iter()
+                .filter(|s| s["label"] != "reference path" && s["label"] != "start")
+                .map(|s| s["points"].as_u64().unwrap())
+                .collect();
+            if name.contains("trajectories") {
+                assert_eq!(count("reference path"), Some(721), "{name}");
+                assert_eq!(count("start"), Some(1), "{name}");
+                assert_eq!(ctrl_series.len(), n_ctrl, "{name}");
+                assert!(ctrl_series.iter().all(|&n| n == 600), "{name}: {ctrl_series:?}");
+            } else if name.contains("errors") {
+                assert_eq!(ctrl_series.len(), n_ctrl, "{name}");
+                assert!(ctrl_series.iter().all(|&n| n == 600), "{name}: {ctrl_series:?}");
+            } else if name.contains("sideslip") {
+                assert!(!ctrl_series.is_empty(), "{name}");
+                assert!(ctrl_series.iter().all(|&n| n == 600), "{name}: {ctrl_series:?}");
+            } else if name.contains("robustness") {
+                assert_eq!(ctrl_series.len(), compared, "{name}");
+                assert!(ctrl_series.iter().all(|&n| n == 3), "{name}: {ctrl_series:?}");
+            } else if name.contains("monte_carlo") {
+                assert_eq!(ctrl_series.len(), compared, "{name}");
+                assert!(ctrl_series.iter().all(|&n| n == 2), "{name}: {ctrl_series:?}");
+            }
+        }
+    }
+    let report = String::from_utf8(ta[Path::new("report.md")].clone()).unwrap();
+    for finding in [
+        "PI settles with a steady heading offset",
+        "LNMPC has lower IAE than PI",
+        "PI degrades sharply",
+        "AO-LOS tracks slightly better",
+    ] {
+        assert!(report.contains(finding), "report lacks '{finding}'");
+    }
+    let html = String::from_utf8(ta[Path::new("report.html")].clone()).unwrap();
+    assert_eq!(html.matches("data:image/png;base64,").count(), figs.len());
+
+    // Determinism: metrics byte-identical; run CSVs byte-identical but for the wall-clock column
+    // (solve_time_us), across two runs with different --jobs.
+    for f in ["metrics.csv", "metrics.json", "study.json", "figures.json"] {
+        assert!(ta[Path::new(f)] == tb[Path::new(f)], "{f} differs between runs");
+    }
+    for (p, v) in &ta {
+        if p.starts_with("runs") {
+            assert_eq!(without_wall_clock(v), without_wall_clock(&tb[p]), "{} differs", p.display());
+        }
+    }
+
+    // An existing folder is not overwritten without --force.
+    let o = vrpg()
+        .args(["reproduce", "--quick", "--controller-set", "dev", "--quiet", "--out"])
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert!(a.join("report.md").exists(), "refused run must not touch the old results");
+}
+
+#[test]
+fn paper_set_fails_loudly_when_a_law_is_missing() {
+    // `--controller-set paper` must either validate every law or fail naming the missing ones; it
+    // never silently drops a controller. Checked without running the study (--duration 0 is invalid,
+    // so a validating set fails on the duration instead, after the controller check).
+    let o = vrpg()
+        .args(["reproduce", "--controller-set", "paper", "--duration", "0", "--quiet", "--out"])
+        .arg(tempfile::tempdir().unwrap().path().join("x"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("cannot be built by this binary") || err.contains("duration"),
+        "{err}"
+    );
+    if err.contains("cannot be built") {
+        assert!(err.contains("LNMPC") || err.contains("VRP-PI") || err.contains("AO-LOS"), "{err}");
+    }
+}
