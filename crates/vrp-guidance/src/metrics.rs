@@ -242,7 +242,11 @@ impl RunMetrics {
 
         // Steady-state window: the samples with t ≥ t_end − window (at least two samples).
         let t_start = t[n - 1] - settings.steady_window;
-        let lo = t.iter().position(|&ti| ti >= t_start).unwrap_or(0).min(n - 2);
+        let lo = t
+            .iter()
+            .position(|&ti| ti >= t_start)
+            .unwrap_or(0)
+            .min(n - 2);
         let window = t[n - 1] - t[lo];
         let mean = |f: &dyn Fn(&Sample) -> f64| trapz(&t, &map(f), lo) / window;
 
@@ -349,7 +353,11 @@ mod tests {
             a * a * tt.powi(3) / 75.0 + a * a * h * h * tt / 150.0,
             1e-9,
         );
-        close(m.itae_x, a * tt.powi(3) / 15.0 + a * h * h * tt / 30.0, 1e-9);
+        close(
+            m.itae_x,
+            a * tt.powi(3) / 15.0 + a * h * h * tt / 30.0,
+            1e-9,
+        );
         close(m.iae_y, 2.0 * a * tt * tt / 10.0, 1e-9);
         close(m.max_abs_y_e, 2.0 * a * tt, 1e-12);
     }
@@ -422,7 +430,10 @@ mod tests {
         assert_eq!(m.fallbacks, 11);
         let st = m.solve_times.unwrap();
         // 1..=101: nearest rank p50 = ⌈50.5⌉ = 51st = 51, p90 = ⌈90.9⌉ = 91st, p99 = ⌈99.99⌉ = 100th.
-        assert_eq!((st.count, st.p50, st.p90, st.p99, st.max), (101, 51.0, 91.0, 100.0, 101.0));
+        assert_eq!(
+            (st.count, st.p50, st.p90, st.p99, st.max),
+            (101, 51.0, 91.0, 100.0, 101.0)
+        );
     }
 
     #[test]

@@ -180,7 +180,10 @@ fn draw_panel<DB: DrawingBackend>(
         // Make both spans match the plotting area's aspect ratio (label areas are equal on both axes).
         let (w, h) = area.dim_in_pixel();
         let (lab_w, lab_h) = ((70.0 * s) as f64, (55.0 * s) as f64);
-        let (pw, ph) = ((w as f64 - lab_w).max(1.0), (h as f64 - lab_h - 30.0 * s).max(1.0));
+        let (pw, ph) = (
+            (w as f64 - lab_w).max(1.0),
+            (h as f64 - lab_h - 30.0 * s).max(1.0),
+        );
         let (sx, sy) = (xr.1 - xr.0, yr.1 - yr.0);
         let scale = (sx / pw).max(sy / ph);
         let (cx, cy) = (0.5 * (xr.0 + xr.1), 0.5 * (yr.0 + yr.1));
@@ -229,7 +232,9 @@ fn draw_panel<DB: DrawingBackend>(
                 )
                 .map_err(perr)?
                 .label(l.label.as_str())
-                .legend(move |(x, y)| Circle::new((x + (9.0 * s) as i32, y), (4.0 * s) as i32, c.filled()));
+                .legend(move |(x, y)| {
+                    Circle::new((x + (9.0 * s) as i32, y), (4.0 * s) as i32, c.filled())
+                });
             rec.series.push(SeriesRecord {
                 label: l.label.clone(),
                 points: l.pts.len(),
@@ -294,7 +299,9 @@ fn draw_panel<DB: DrawingBackend>(
             )))
             .map_err(perr)?
             .label(label.as_str())
-            .legend(move |(x, y)| TriangleMarker::new((x + (9.0 * s) as i32, y), (5.0 * s) as i32, c.filled()));
+            .legend(move |(x, y)| {
+                TriangleMarker::new((x + (9.0 * s) as i32, y), (5.0 * s) as i32, c.filled())
+            });
         rec.series.push(SeriesRecord {
             label: label.clone(),
             points: 1,
@@ -315,7 +322,11 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(rec)
 }
 
-fn render<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot, s: f64) -> Result<Vec<PanelRecord>> {
+fn render<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    plot: &Plot,
+    s: f64,
+) -> Result<Vec<PanelRecord>> {
     root.fill(&WHITE).map_err(perr)?;
     let areas = root.split_evenly((plot.rows, plot.cols));
     let mut out = Vec::new();
@@ -331,7 +342,11 @@ fn write_plot(plot: &Plot, dir: &Path) -> Result<FigureRecord> {
     let (w, h) = plot.size;
     let png = dir.join(format!("{}.png", plot.name));
     let svg = dir.join(format!("{}.svg", plot.name));
-    let panels = render(BitMapBackend::new(&png, (2 * w, 2 * h)).into_drawing_area(), plot, 2.0)?;
+    let panels = render(
+        BitMapBackend::new(&png, (2 * w, 2 * h)).into_drawing_area(),
+        plot,
+        2.0,
+    )?;
     let panels_svg = render(SVGBackend::new(&svg, (w, h)).into_drawing_area(), plot, 1.0)?;
     debug_assert_eq!(panels, panels_svg);
     Ok(FigureRecord {
@@ -352,7 +367,11 @@ fn scenario_runs<'a>(
         .filter_map(|r| {
             let j = &study.jobs[r.job];
             (j.group == Group::Scenario && j.current == kind)
-                .then(|| r.samples.as_deref().map(|s| (&study.controllers[j.controller], s)))
+                .then(|| {
+                    r.samples
+                        .as_deref()
+                        .map(|s| (&study.controllers[j.controller], s))
+                })
                 .flatten()
         })
         .collect()
@@ -385,8 +404,14 @@ fn panel(title: &str, x: &str, y: &str, lines: Vec<Line>, legend: bool) -> Panel
 /// Number of points used to draw the reference path.
 pub const PATH_POINTS: usize = 721;
 
-fn trajectory_plot(study: &Study, runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: u32) -> Result<Plot> {
-    let scn = vrp_guidance::scenario::Scenario::preset(kind.preset()).map_err(|e| anyhow!("{e}"))?;
+fn trajectory_plot(
+    study: &Study,
+    runs: &[(&ControllerSpec, &[Sample])],
+    kind: CurrentKind,
+    fig: u32,
+) -> Result<Plot> {
+    let scn =
+        vrp_guidance::scenario::Scenario::preset(kind.preset()).map_err(|e| anyhow!("{e}"))?;
     let (path, zeta0) = scn.path.build().map_err(|e| anyhow!("{e}"))?;
     // One lap of a closed path, else the span of ζ the runs covered.
     let (lo, hi) = match path.period() {
@@ -416,7 +441,11 @@ fn trajectory_plot(study: &Study, runs: &[(&ControllerSpec, &[Sample])], kind: C
         lines.push(line(c, s.iter().map(|x| (x.eta[1], x.eta[0])).collect()));
     }
     let mut p = panel(
-        &format!("Fig. {fig}: trajectories, {} ({} s)", kind.words(), study.settings.duration),
+        &format!(
+            "Fig. {fig}: trajectories, {} ({} s)",
+            kind.words(),
+            study.settings.duration
+        ),
         "East y (m)",
         "North x (m)",
         lines,
@@ -444,13 +473,19 @@ fn trajectory_plot(study: &Study, runs: &[(&ControllerSpec, &[Sample])], kind: C
 
 fn sideslip_plot(runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: u32) -> Plot {
     let est = |x: &Sample| x.beta_hat.or(x.guidance.beta_estimate);
-    let with_estimate: Vec<_> = runs.iter().filter(|(_, s)| s.iter().any(|x| est(x).is_some())).collect();
+    let with_estimate: Vec<_> = runs
+        .iter()
+        .filter(|(_, s)| s.iter().any(|x| est(x).is_some()))
+        .collect();
     let mut lines = Vec::new();
     let note;
     if with_estimate.is_empty() {
         note = " (no controller estimates β: true crab angle only)";
         for (c, s) in runs {
-            let mut l = line(c, s.iter().map(|x| (x.t, x.beta_true.to_degrees())).collect());
+            let mut l = line(
+                c,
+                s.iter().map(|x| (x.t, x.beta_true.to_degrees())).collect(),
+            );
             l.label = format!("{} β", c.label);
             l.wrap_jump = Some(180.0);
             lines.push(l);
@@ -460,12 +495,17 @@ fn sideslip_plot(runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: 
         for (c, s) in &with_estimate {
             let mut l = line(
                 c,
-                s.iter().filter_map(|x| est(x).map(|b| (x.t, b.to_degrees()))).collect(),
+                s.iter()
+                    .filter_map(|x| est(x).map(|b| (x.t, b.to_degrees())))
+                    .collect(),
             );
             l.label = format!("{} β̂", c.label);
             l.wrap_jump = Some(180.0);
             lines.push(l);
-            let mut t = line(c, s.iter().map(|x| (x.t, x.beta_true.to_degrees())).collect());
+            let mut t = line(
+                c,
+                s.iter().map(|x| (x.t, x.beta_true.to_degrees())).collect(),
+            );
             t.label = format!("{} true β", c.label);
             t.dashed = true;
             t.wrap_jump = Some(180.0);
@@ -496,8 +536,12 @@ fn errors_plot(runs: &[(&ControllerSpec, &[Sample])], kind: CurrentKind, fig: u3
     let quantities: [(&str, &str, F); 5] = [
         ("(a) longitudinal error x_e", "x_e (m)", |x| x.errors.x_e),
         ("(b) lateral error y_e", "y_e (m)", |x| x.errors.y_e),
-        ("(c) heading error ψ_e", "ψ_e (deg)", |x| x.errors.psi_e.to_degrees()),
-        ("(d) surge-speed error u_e = u − u_r", "u_e (m/s)", |x| x.nu[0] - x.command.u_ref),
+        ("(c) heading error ψ_e", "ψ_e (deg)", |x| {
+            x.errors.psi_e.to_degrees()
+        }),
+        ("(d) surge-speed error u_e = u − u_r", "u_e (m/s)", |x| {
+            x.nu[0] - x.command.u_ref
+        }),
         ("(e) yaw-rate error r_e = r − r_r", "r_e (deg/s)", |x| {
             (x.nu[2] - x.command.r_ref).to_degrees()
         }),
@@ -561,7 +605,10 @@ fn robustness_plot(study: &Study, results: &[RunResult], kind: CurrentKind, fig:
                 })
                 .collect();
             panels.push(panel(
-                &format!("{name} of {axis}/{}", if axis == "x_e" { "x_e,max" } else { "y_e,max" }),
+                &format!(
+                    "{name} of {axis}/{}",
+                    if axis == "x_e" { "x_e,max" } else { "y_e,max" }
+                ),
                 "current speed V_c (m/s)",
                 &format!("{name} ({unit})"),
                 lines,

@@ -282,13 +282,18 @@ fn reproduce(a: ReproduceArgs) -> Result<()> {
             }
         },
     };
-    let jobs = a
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let jobs = a.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     if !a.quiet {
         for kind in vrpg::study::CurrentKind::ALL {
             let s = Scenario::preset(kind.preset()).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let c = s.current.build(s.seed).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let c = s
+                .current
+                .build(s.seed)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
             eprintln!("reproduce: {}: {}", kind.words(), c.describe());
         }
         eprintln!(

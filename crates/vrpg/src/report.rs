@@ -261,7 +261,11 @@ pub fn verdicts(study: &Study, results: &[RunResult]) -> Vec<Verdict> {
                             label(l),
                             ml.iae(),
                             q,
-                            if q < 0.7 { " (better by more than 'slightly')" } else { "" },
+                            if q < 0.7 {
+                                " (better by more than 'slightly')"
+                            } else {
+                                ""
+                            },
                             ma.iae_y / ml.iae_y
                         ),
                         rule: r4.into(),
@@ -294,11 +298,19 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, s)
 }
 
-fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &RunInfo) -> Vec<Block> {
+fn build(
+    study: &Study,
+    results: &[RunResult],
+    figs: &[FigureRecord],
+    info: &RunInfo,
+) -> Vec<Block> {
     use Block::*;
     let st = &study.settings;
     let mut b = Vec::new();
-    b.push(H(1, "vrp-guidance: the paper's simulation study (Sect. 6), reproduced".into()));
+    b.push(H(
+        1,
+        "vrp-guidance: the paper's simulation study (Sect. 6), reproduced".into(),
+    ));
     let dev = study.controllers.iter().all(|c| c.law == "lyapunov");
     if dev {
         b.push(P("**Development controller set.** The paper's laws (LNMPC, VRP-PI, AO-LOS) were not built into this binary, so this study ran the stand-ins listed below. The verdicts below compare those stand-ins and say nothing about the paper.".into()));
@@ -310,9 +322,21 @@ fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &Run
     b.push(H(2, "Findings of the paper (paper-notes §10)".into()));
     let v = verdicts(study, results);
     b.push(Table(
-        vec!["finding".into(), "verdict".into(), "deciding numbers".into(), "rule".into()],
+        vec![
+            "finding".into(),
+            "verdict".into(),
+            "deciding numbers".into(),
+            "rule".into(),
+        ],
         v.iter()
-            .map(|x| vec![x.finding.clone(), format!("**{}**", x.word()), x.evidence.clone(), x.rule.clone()])
+            .map(|x| {
+                vec![
+                    x.finding.clone(),
+                    format!("**{}**", x.word()),
+                    x.evidence.clone(),
+                    x.rule.clone(),
+                ]
+            })
             .collect(),
     ));
 
@@ -343,7 +367,15 @@ fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &Run
         ),
     ]));
     b.push(Table(
-        vec!["controller".into(), "role".into(), "guidance.law".into(), "observer.kind".into(), "inner_loop.kind".into(), "overrides".into(), "colour".into()],
+        vec![
+            "controller".into(),
+            "role".into(),
+            "guidance.law".into(),
+            "observer.kind".into(),
+            "inner_loop.kind".into(),
+            "overrides".into(),
+            "colour".into(),
+        ],
         study
             .controllers
             .iter()
@@ -362,25 +394,66 @@ fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &Run
     ));
 
     for kind in CurrentKind::ALL {
-        b.push(H(2, format!("Scenario {}: {}", if kind == CurrentKind::Constant { "(i)" } else { "(ii)" }, kind.words())));
+        b.push(H(
+            2,
+            format!(
+                "Scenario {}: {}",
+                if kind == CurrentKind::Constant {
+                    "(i)"
+                } else {
+                    "(ii)"
+                },
+                kind.words()
+            ),
+        ));
         let head = [
-            "controller", "IAE x_e", "IAE y_e", "ISE x_e", "ISE y_e", "ITAE x_e", "ITAE y_e", "RMS y_e (m)", "max |y_e| (m)",
-            "RMS ψ_e (°)", "ss mean y_e (m)", "ss RMS ψ_e (°)", "ss RMS γ_d−ψ (°)", "∫τ_X² (N²s)", "∫τ_N² (N²m²s)", "sat X / N (%)",
-            "fallbacks", "solve p50/p99 (µs)",
+            "controller",
+            "IAE x_e",
+            "IAE y_e",
+            "ISE x_e",
+            "ISE y_e",
+            "ITAE x_e",
+            "ITAE y_e",
+            "RMS y_e (m)",
+            "max |y_e| (m)",
+            "RMS ψ_e (°)",
+            "ss mean y_e (m)",
+            "ss RMS ψ_e (°)",
+            "ss RMS γ_d−ψ (°)",
+            "∫τ_X² (N²s)",
+            "∫τ_N² (N²m²s)",
+            "sat X / N (%)",
+            "fallbacks",
+            "solve p50/p99 (µs)",
         ];
         let rows = (0..study.controllers.len())
             .filter_map(|ci| scenario_metrics(study, results, kind, ci).map(|m| (ci, m)))
             .map(|(ci, m)| {
                 vec![
                     study.controllers[ci].label.clone(),
-                    f3(m.iae_x), f3(m.iae_y), f3(m.ise_x), f3(m.ise_y), format!("{:.1}", m.itae_x), format!("{:.1}", m.itae_y),
-                    f3(m.rms_y_e), f3(m.max_abs_y_e), format!("{:.2}", m.rms_psi_e.to_degrees()),
-                    format!("{:+.3}", m.ss_mean_y_e), format!("{:.2}", m.ss_rms_psi_e.to_degrees()),
+                    f3(m.iae_x),
+                    f3(m.iae_y),
+                    f3(m.ise_x),
+                    f3(m.ise_y),
+                    format!("{:.1}", m.itae_x),
+                    format!("{:.1}", m.itae_y),
+                    f3(m.rms_y_e),
+                    f3(m.max_abs_y_e),
+                    format!("{:.2}", m.rms_psi_e.to_degrees()),
+                    format!("{:+.3}", m.ss_mean_y_e),
+                    format!("{:.2}", m.ss_rms_psi_e.to_degrees()),
                     format!("{:.2}", m.ss_rms_heading_offset.to_degrees()),
-                    format!("{:.4e}", m.effort_surge), format!("{:.4e}", m.effort_yaw),
-                    format!("{:.1} / {:.1}", 100.0 * m.sat_fraction_surge, 100.0 * m.sat_fraction_yaw),
+                    format!("{:.4e}", m.effort_surge),
+                    format!("{:.4e}", m.effort_yaw),
+                    format!(
+                        "{:.1} / {:.1}",
+                        100.0 * m.sat_fraction_surge,
+                        100.0 * m.sat_fraction_yaw
+                    ),
                     m.fallbacks.to_string(),
-                    m.solve_times.map(|s| format!("{:.0} / {:.0}", s.p50, s.p99)).unwrap_or_else(|| "–".into()),
+                    m.solve_times
+                        .map(|s| format!("{:.0} / {:.0}", s.p50, s.p99))
+                        .unwrap_or_else(|| "–".into()),
                 ]
             })
             .collect();
@@ -389,11 +462,16 @@ fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &Run
     }
 
     b.push(H(2, "Robustness sweep (IAE of x_e + y_e, s)".into()));
-    let compared: Vec<usize> = (0..study.controllers.len()).filter(|&i| study.controllers[i].role != Role::Extra).collect();
+    let compared: Vec<usize> = (0..study.controllers.len())
+        .filter(|&i| study.controllers[i].role != Role::Extra)
+        .collect();
     for kind in CurrentKind::ALL {
         let mut head = vec![format!("V_c (m/s), {}", kind.words())];
         head.extend(compared.iter().map(|&c| study.controllers[c].label.clone()));
-        let cols: Vec<Vec<(f64, &RunMetrics)>> = compared.iter().map(|&c| sweep(study, results, kind, c)).collect();
+        let cols: Vec<Vec<(f64, &RunMetrics)>> = compared
+            .iter()
+            .map(|&c| sweep(study, results, kind, c))
+            .collect();
         let rows = st
             .sweep_speeds
             .iter()
@@ -403,7 +481,9 @@ fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &Run
                     r.push(
                         col.iter()
                             .find(|x| (x.0 - v).abs() < 1e-9)
-                            .map(|x| format!("{:.3} ({:.3} + {:.3})", x.1.iae(), x.1.iae_x, x.1.iae_y))
+                            .map(|x| {
+                                format!("{:.3} ({:.3} + {:.3})", x.1.iae(), x.1.iae_x, x.1.iae_y)
+                            })
                             .unwrap_or_else(|| "–".into()),
                     );
                 }
@@ -433,7 +513,10 @@ fn build(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &Run
         let mut rows = Vec::new();
         for kind in CurrentKind::ALL {
             for &ci in &compared {
-                let ms: Vec<&RunMetrics> = metrics_of(study, results, Group::MonteCarlo, kind, ci).iter().map(|x| &x.0.metrics).collect();
+                let ms: Vec<&RunMetrics> = metrics_of(study, results, Group::MonteCarlo, kind, ci)
+                    .iter()
+                    .map(|x| &x.0.metrics)
+                    .collect();
                 let mut r = vec![kind.key().to_string(), study.controllers[ci].label.clone()];
                 for (_, f) in idx {
                     let vals: Vec<f64> = ms.iter().map(|m| f(m)).collect();
@@ -487,15 +570,29 @@ fn to_md(blocks: &[Block]) -> String {
                 o.push('\n');
             }
             Block::Table(head, rows) => {
-                let _ = writeln!(o, "| {} |", head.iter().map(|h| md_cell(h)).collect::<Vec<_>>().join(" | "));
+                let _ = writeln!(
+                    o,
+                    "| {} |",
+                    head.iter()
+                        .map(|h| md_cell(h))
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                );
                 let _ = writeln!(o, "|{}|", vec!["---"; head.len()].join("|"));
                 for r in rows {
-                    let _ = writeln!(o, "| {} |", r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | "));
+                    let _ = writeln!(
+                        o,
+                        "| {} |",
+                        r.iter().map(|c| md_cell(c)).collect::<Vec<_>>().join(" | ")
+                    );
                 }
                 o.push('\n');
             }
             Block::Figure(name, cap) => {
-                let _ = writeln!(o, "![{cap}](figures/{name}.png)\n\n*{cap}* ([SVG](figures/{name}.svg))\n");
+                let _ = writeln!(
+                    o,
+                    "![{cap}](figures/{name}.png)\n\n*{cap}* ([SVG](figures/{name}.svg))\n"
+                );
             }
         }
     }
@@ -503,7 +600,9 @@ fn to_md(blocks: &[Block]) -> String {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Inline Markdown used in the report: `**bold**` and `` `code` `` only.
@@ -586,9 +685,18 @@ code{background:#f4f4f4;padding:0 3px}</style></head><body>\n",
 }
 
 /// Write `report.md` and `report.html` into `dir` (which holds `figures/`).
-pub fn write(study: &Study, results: &[RunResult], figs: &[FigureRecord], info: &RunInfo, dir: &Path) -> Result<()> {
+pub fn write(
+    study: &Study,
+    results: &[RunResult],
+    figs: &[FigureRecord],
+    info: &RunInfo,
+    dir: &Path,
+) -> Result<()> {
     let blocks = build(study, results, figs, info);
     std::fs::write(dir.join("report.md"), to_md(&blocks))?;
-    std::fs::write(dir.join("report.html"), to_html(&blocks, &dir.join("figures"))?)?;
+    std::fs::write(
+        dir.join("report.html"),
+        to_html(&blocks, &dir.join("figures"))?,
+    )?;
     Ok(())
 }

@@ -82,7 +82,8 @@ fn run_job(study: &Study, job: &Job, runs_dir: &Path) -> Result<RunResult> {
         _ => study.settings.sweep_csv_every,
     };
     let path = runs_dir.join(format!("{}.csv", job.id));
-    let file = std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+    let file = std::fs::File::create(&path)
+        .with_context(|| format!("cannot create {}", path.display()))?;
     let mut csv = CsvRecorder::new(std::io::BufWriter::new(file))?;
     for s in rec.samples.iter().step_by(stride) {
         vrp_guidance::sim::Recorder::record(&mut csv, s);
@@ -99,7 +100,10 @@ fn run_job(study: &Study, job: &Job, runs_dir: &Path) -> Result<RunResult> {
 
 enum Progress {
     Bar(indicatif::ProgressBar),
-    Lines { total: usize, next_pct: Mutex<usize> },
+    Lines {
+        total: usize,
+        next_pct: Mutex<usize>,
+    },
     Silent,
 }
 
@@ -188,7 +192,11 @@ pub fn run_study(study: &Study, opts: &RunOptions) -> Result<(Vec<RunResult>, Du
 
     let start = Instant::now();
     let mut order: Vec<&Job> = study.jobs.iter().collect();
-    order.sort_by(|a, b| cost(study, b).total_cmp(&cost(study, a)).then(a.index.cmp(&b.index)));
+    order.sort_by(|a, b| {
+        cost(study, b)
+            .total_cmp(&cost(study, a))
+            .then(a.index.cmp(&b.index))
+    });
     let progress = Progress::new(order.len(), opts.progress);
     let finished = AtomicUsize::new(0);
     let pool = rayon::ThreadPoolBuilder::new()

@@ -91,8 +91,9 @@ impl ControllerSpec {
             .map_err(|e| anyhow!("controller '{}': overrides: {}", self.label, e.message()))?;
         let mut v = toml::Value::try_from(&s)?;
         merge(&mut v, toml::Value::Table(patch));
-        v.try_into()
-            .map_err(|e: toml::de::Error| anyhow!("controller '{}': overrides: {}", self.label, e.message()))
+        v.try_into().map_err(|e: toml::de::Error| {
+            anyhow!("controller '{}': overrides: {}", self.label, e.message())
+        })
     }
 }
 
@@ -134,14 +135,50 @@ pub mod colours {
 pub fn paper_set(with_los: bool) -> Vec<ControllerSpec> {
     use colours::*;
     let mut v = vec![
-        ControllerSpec::new("VRP-PI", "vrp-pi", Role::Pi, ("vrp-pi", "none", "nasmc"), VERMILLION),
-        ControllerSpec::new("LNMPC", "lnmpc", Role::Lnmpc, ("lnmpc", "aekf", "nasmc"), BLUE),
-        ControllerSpec::new("AO-LOS", "ao-los", Role::AoLos, ("ao-los", "none", "nasmc"), GREEN),
+        ControllerSpec::new(
+            "VRP-PI",
+            "vrp-pi",
+            Role::Pi,
+            ("vrp-pi", "none", "nasmc"),
+            VERMILLION,
+        ),
+        ControllerSpec::new(
+            "LNMPC",
+            "lnmpc",
+            Role::Lnmpc,
+            ("lnmpc", "aekf", "nasmc"),
+            BLUE,
+        ),
+        ControllerSpec::new(
+            "AO-LOS",
+            "ao-los",
+            Role::AoLos,
+            ("ao-los", "none", "nasmc"),
+            GREEN,
+        ),
     ];
     if with_los {
-        v.push(ControllerSpec::new("PLOS", "plos", Role::Extra, ("plos", "none", "nasmc"), ORANGE));
-        v.push(ControllerSpec::new("ILOS", "ilos", Role::Extra, ("ilos", "none", "nasmc"), PURPLE));
-        v.push(ControllerSpec::new("ALOS", "alos", Role::Extra, ("alos", "none", "nasmc"), SKY));
+        v.push(ControllerSpec::new(
+            "PLOS",
+            "plos",
+            Role::Extra,
+            ("plos", "none", "nasmc"),
+            ORANGE,
+        ));
+        v.push(ControllerSpec::new(
+            "ILOS",
+            "ilos",
+            Role::Extra,
+            ("ilos", "none", "nasmc"),
+            PURPLE,
+        ));
+        v.push(ControllerSpec::new(
+            "ALOS",
+            "alos",
+            Role::Extra,
+            ("alos", "none", "nasmc"),
+            SKY,
+        ));
     }
     v
 }
@@ -393,7 +430,10 @@ impl Study {
             }
             for kind in CurrentKind::ALL {
                 let base = Scenario::preset(kind.preset()).map_err(|e| anyhow!("{e}"))?;
-                match c.apply(&base).and_then(|s| s.validate().map_err(|e| anyhow!("{e}"))) {
+                match c
+                    .apply(&base)
+                    .and_then(|s| s.validate().map_err(|e| anyhow!("{e}")))
+                {
                     Ok(()) => {}
                     Err(e) => {
                         problems.push(format!(
@@ -441,7 +481,12 @@ impl Study {
                 Group::Scenario => format!("{}_{}", kind.key(), c.key),
                 Group::Sweep => format!("{}_vc{:.2}_{}", kind.key(), speed, c.key),
                 Group::MonteCarlo => {
-                    format!("{}_mc{:03}_{}", kind.key(), mc.map(|x| x.0).unwrap_or(0), c.key)
+                    format!(
+                        "{}_mc{:03}_{}",
+                        kind.key(),
+                        mc.map(|x| x.0).unwrap_or(0),
+                        c.key
+                    )
                 }
             };
             let mut scn = c.apply(&base)?;
@@ -469,7 +514,8 @@ impl Study {
             .filter(|&i| controllers[i].role != Role::Extra)
             .collect();
         for kind in CurrentKind::ALL {
-            let preset = preset_speed(&Scenario::preset(kind.preset()).map_err(|e| anyhow!("{e}"))?);
+            let preset =
+                preset_speed(&Scenario::preset(kind.preset()).map_err(|e| anyhow!("{e}"))?);
             for &v in &settings.sweep_speeds {
                 if (v - preset).abs() < 1e-9 {
                     continue; // that point is the scenario run
@@ -533,8 +579,13 @@ mod tests {
     fn unknown_law_is_an_error_naming_the_controller() {
         let mut set = dev_set();
         set[1].law = "no-such-law".into();
-        let e = Study::new(StudySettings::quick(), set).unwrap_err().to_string();
-        assert!(e.contains("Lyapunov k=0.3/0.4") && e.contains("no-such-law"), "{e}");
+        let e = Study::new(StudySettings::quick(), set)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("Lyapunov k=0.3/0.4") && e.contains("no-such-law"),
+            "{e}"
+        );
         assert!(e.contains("1 of 2"), "{e}");
     }
 

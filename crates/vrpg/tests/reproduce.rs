@@ -15,7 +15,14 @@ fn vrpg() -> Command {
 
 fn quick(out: &Path, jobs: usize) -> String {
     let o = vrpg()
-        .args(["reproduce", "--quick", "--controller-set", "auto", "--seed", "7"])
+        .args([
+            "reproduce",
+            "--quick",
+            "--controller-set",
+            "auto",
+            "--seed",
+            "7",
+        ])
         .arg("--out")
         .arg(out)
         .args(["--jobs", &jobs.to_string()])
@@ -36,7 +43,10 @@ fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.insert(p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap());
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
             }
         }
     }
@@ -65,14 +75,25 @@ fn quick_study_is_complete_deterministic_and_protected() {
     let a = tmp.path().join("a");
     let b = tmp.path().join("b");
     let log = quick(&a, 2);
-    let set = if log.contains("controller set: dev") { "dev (stand-ins)" } else { "paper" };
+    let set = if log.contains("controller set: dev") {
+        "dev (stand-ins)"
+    } else {
+        "paper"
+    };
     println!("controller set used: {set}");
     quick(&b, 1);
 
     let ta = tree(&a);
     let tb = tree(&b);
-    assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>(), "same file list");
-    assert!(!tmp.path().join(".a.partial").exists(), "no partial folder left behind");
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "same file list"
+    );
+    assert!(
+        !tmp.path().join(".a.partial").exists(),
+        "no partial folder left behind"
+    );
 
     // Every expected file exists and is non-empty.
     for f in [
@@ -84,7 +105,10 @@ fn quick_study_is_complete_deterministic_and_protected() {
         "study.json",
         "figures.json",
     ] {
-        assert!(ta.get(Path::new(f)).is_some_and(|v| !v.is_empty()), "{f} missing or empty");
+        assert!(
+            ta.get(Path::new(f)).is_some_and(|v| !v.is_empty()),
+            "{f} missing or empty"
+        );
     }
     let study: serde_json::Value = serde_json::from_slice(&ta[Path::new("study.json")]).unwrap();
     let jobs = study["jobs"].as_array().unwrap();
@@ -108,7 +132,8 @@ fn quick_study_is_complete_deterministic_and_protected() {
         let expect = if j["group"] == "scenario" { 600 } else { 60 };
         assert_eq!(rows, expect, "{id}: CSV rows");
     }
-    let metrics: serde_json::Value = serde_json::from_slice(&ta[Path::new("metrics.json")]).unwrap();
+    let metrics: serde_json::Value =
+        serde_json::from_slice(&ta[Path::new("metrics.json")]).unwrap();
     assert_eq!(metrics["runs"].as_array().unwrap().len(), jobs.len());
     let mcsv = String::from_utf8(ta[Path::new("metrics.csv")].clone()).unwrap();
     assert_eq!(mcsv.lines().count(), jobs.len() + 1);
@@ -131,7 +156,11 @@ fn quick_study_is_complete_deterministic_and_protected() {
         assert!(names.contains(&stem), "figure {stem} not drawn");
         for ext in ["png", "svg"] {
             let f = PathBuf::from(format!("figures/{stem}.{ext}"));
-            assert!(ta.get(&f).is_some_and(|v| v.len() > 1000), "{} missing or tiny", f.display());
+            assert!(
+                ta.get(&f).is_some_and(|v| v.len() > 1000),
+                "{} missing or tiny",
+                f.display()
+            );
         }
     }
     assert!(ta[Path::new("figures/fig04_trajectories_constant.png")].starts_with(b"\x89PNG"));
@@ -154,19 +183,34 @@ fn quick_study_is_complete_deterministic_and_protected() {
                 assert_eq!(count("reference path"), Some(721), "{name}");
                 assert_eq!(count("start"), Some(1), "{name}");
                 assert_eq!(ctrl_series.len(), n_ctrl, "{name}");
-                assert!(ctrl_series.iter().all(|&n| n == 600), "{name}: {ctrl_series:?}");
+                assert!(
+                    ctrl_series.iter().all(|&n| n == 600),
+                    "{name}: {ctrl_series:?}"
+                );
             } else if name.contains("errors") {
                 assert_eq!(ctrl_series.len(), n_ctrl, "{name}");
-                assert!(ctrl_series.iter().all(|&n| n == 600), "{name}: {ctrl_series:?}");
+                assert!(
+                    ctrl_series.iter().all(|&n| n == 600),
+                    "{name}: {ctrl_series:?}"
+                );
             } else if name.contains("sideslip") {
                 assert!(!ctrl_series.is_empty(), "{name}");
-                assert!(ctrl_series.iter().all(|&n| n == 600), "{name}: {ctrl_series:?}");
+                assert!(
+                    ctrl_series.iter().all(|&n| n == 600),
+                    "{name}: {ctrl_series:?}"
+                );
             } else if name.contains("robustness") {
                 assert_eq!(ctrl_series.len(), compared, "{name}");
-                assert!(ctrl_series.iter().all(|&n| n == 3), "{name}: {ctrl_series:?}");
+                assert!(
+                    ctrl_series.iter().all(|&n| n == 3),
+                    "{name}: {ctrl_series:?}"
+                );
             } else if name.contains("monte_carlo") {
                 assert_eq!(ctrl_series.len(), compared, "{name}");
-                assert!(ctrl_series.iter().all(|&n| n == 2), "{name}: {ctrl_series:?}");
+                assert!(
+                    ctrl_series.iter().all(|&n| n == 2),
+                    "{name}: {ctrl_series:?}"
+                );
             }
         }
     }
@@ -185,23 +229,41 @@ fn quick_study_is_complete_deterministic_and_protected() {
     // Determinism: metrics byte-identical; run CSVs byte-identical but for the wall-clock column
     // (solve_time_us), across two runs with different --jobs.
     for f in ["metrics.csv", "metrics.json", "study.json", "figures.json"] {
-        assert!(ta[Path::new(f)] == tb[Path::new(f)], "{f} differs between runs");
+        assert!(
+            ta[Path::new(f)] == tb[Path::new(f)],
+            "{f} differs between runs"
+        );
     }
     for (p, v) in &ta {
         if p.starts_with("runs") {
-            assert_eq!(without_wall_clock(v), without_wall_clock(&tb[p]), "{} differs", p.display());
+            assert_eq!(
+                without_wall_clock(v),
+                without_wall_clock(&tb[p]),
+                "{} differs",
+                p.display()
+            );
         }
     }
 
     // An existing folder is not overwritten without --force.
     let o = vrpg()
-        .args(["reproduce", "--quick", "--controller-set", "dev", "--quiet", "--out"])
+        .args([
+            "reproduce",
+            "--quick",
+            "--controller-set",
+            "dev",
+            "--quiet",
+            "--out",
+        ])
         .arg(&a)
         .output()
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
-    assert!(a.join("report.md").exists(), "refused run must not touch the old results");
+    assert!(
+        a.join("report.md").exists(),
+        "refused run must not touch the old results"
+    );
 }
 
 #[test]
@@ -210,7 +272,15 @@ fn paper_set_fails_loudly_when_a_law_is_missing() {
     // never silently drops a controller. Checked without running the study (--duration 0 is invalid,
     // so a validating set fails on the duration instead, after the controller check).
     let o = vrpg()
-        .args(["reproduce", "--controller-set", "paper", "--duration", "0", "--quiet", "--out"])
+        .args([
+            "reproduce",
+            "--controller-set",
+            "paper",
+            "--duration",
+            "0",
+            "--quiet",
+            "--out",
+        ])
         .arg(tempfile::tempdir().unwrap().path().join("x"))
         .output()
         .unwrap();
@@ -221,6 +291,9 @@ fn paper_set_fails_loudly_when_a_law_is_missing() {
         "{err}"
     );
     if err.contains("cannot be built") {
-        assert!(err.contains("LNMPC") || err.contains("VRP-PI") || err.contains("AO-LOS"), "{err}");
+        assert!(
+            err.contains("LNMPC") || err.contains("VRP-PI") || err.contains("AO-LOS"),
+            "{err}"
+        );
     }
 }
