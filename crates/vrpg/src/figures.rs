@@ -118,6 +118,8 @@ struct Panel {
     y_desc: String,
     lines: Vec<Line>,
     legend: bool,
+    /// Where the legend goes (upper right unless the data are there).
+    legend_pos: SeriesLabelPosition,
     /// Keep one metre the same length on both axes (trajectories).
     equal_aspect: bool,
     /// Extra point markers (start positions): (label, x, y, colour).
@@ -310,7 +312,7 @@ fn draw_panel<DB: DrawingBackend>(
     if p.legend {
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(p.legend_pos.clone())
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(120, 120, 120))
             .label_font(font(12.0))
@@ -396,6 +398,7 @@ fn panel(title: &str, x: &str, y: &str, lines: Vec<Line>, legend: bool) -> Panel
         y_desc: y.into(),
         lines,
         legend,
+        legend_pos: SeriesLabelPosition::UpperRight,
         equal_aspect: false,
         marks: Vec::new(),
     }
@@ -604,7 +607,7 @@ fn robustness_plot(study: &Study, results: &[RunResult], kind: CurrentKind, fig:
                     l
                 })
                 .collect();
-            panels.push(panel(
+            let mut p = panel(
                 &format!(
                     "{name} of {axis}/{}",
                     if axis == "x_e" { "x_e,max" } else { "y_e,max" }
@@ -613,7 +616,10 @@ fn robustness_plot(study: &Study, results: &[RunResult], kind: CurrentKind, fig:
                 &format!("{name} ({unit})"),
                 lines,
                 panels.is_empty(),
-            ));
+            );
+            // The indices grow with V_c: the upper left is where the curves are not.
+            p.legend_pos = SeriesLabelPosition::UpperLeft;
+            panels.push(p);
         }
     }
     Plot {
