@@ -181,7 +181,7 @@ fn draw_panel<DB: DrawingBackend>(
     if p.equal_aspect {
         // Make both spans match the plotting area's aspect ratio (label areas are equal on both axes).
         let (w, h) = area.dim_in_pixel();
-        let (lab_w, lab_h) = ((70.0 * s) as f64, (55.0 * s) as f64);
+        let (lab_w, lab_h) = (70.0 * s, 55.0 * s);
         let (pw, ph) = (
             (w as f64 - lab_w).max(1.0),
             (h as f64 - lab_h - 30.0 * s).max(1.0),
