@@ -700,3 +700,100 @@ pub fn write(
     )?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::{ControllerSpec, StudySettings};
+    use vrp_guidance::metrics::MetricsSettings;
+    use vrp_guidance::sim::Sample;
+
+    fn controllers() -> Vec<ControllerSpec> {
+        let mut v = crate::study::dev_set();
+        let mut ao = v[1].clone();
+        ao.key = "dev-ao".into();
+        ao.label = "AO".into();
+        ao.role = Role::AoLos;
+        v[0].label = "PI".into();
+        v[1].label = "LN".into();
+        v.push(ao);
+        v
+    }
+
+    /// Synthetic results: IAE of each run = `iae(role, kind, vc)` (split evenly over x_e and y_e).
+    fn results(study: &Study, iae: impl Fn(Role, CurrentKind, f64) -> f64) -> Vec<RunResult> {
+        let s: Vec<Sample> = (0..3)
+            .map(|k| Sample {
+                t: k as f64,
+                ..Default::default()
+            })
+            .collect();
+        let base = RunMetrics::compute(&s, &MetricsSettings::default()).unwrap();
+        study
+            .jobs
+            .iter()
+            .map(|j| {
+                let c = &study.controllers[j.controller];
+                let v = iae(c.role, j.current, j.vc);
+                let mut m = base;
+                m.iae_x = v / 2.0;
+                m.iae_y = v / 2.0;
+                m.ss_rms_heading_offset = 10f64.to_radians();
+                m.ss_max_abs_y_e = 1.0;
+                RunResult {
+                    job: j.index,
+                    metrics: m,
+                    samples: None,
+                    wall: Duration::ZERO,
+                    csv_rows: 0,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn verdicts_follow_the_numbers() {
+        let study = Study::new(StudySettings::full(), controllers()).unwrap();
+        // The paper's picture: LNMPC 0.5× PI at V_c = 0 rising to 0.95× at 0.5 (constant); PI grows by 100
+        // under varying current, LNMPC by 10; AO-LOS 0.9× LNMPC.
+        let paper = |r: Role, k: CurrentKind, v: f64| match (r, k) {
+            (Role::Pi, CurrentKind::Constant) => 20.0,
+            (Role::Lnmpc, CurrentKind::Constant) => 20.0 * (0.5 + 0.9 * v),
+            (Role::Pi, CurrentKind::Varying) => 20.0 + 200.0 * v,
+            (Role::Lnmpc, CurrentKind::Varying) => 20.0 + 20.0 * v,
+            (Role::AoLos, CurrentKind::Varying) => 0.9 * (20.0 + 20.0 * v),
+            _ => 30.0,
+        };
+        let v = verdicts(&study, &results(&study, paper));
+        assert_eq!(v.len(), 4);
+        assert!(v.iter().all(|x| x.reproduced == Some(true)), "{v:#?}");
+        assert!(
+            v[1].evidence.contains("0.500 at 0.00 m/s"),
+            "{}",
+            v[1].evidence
+        );
+        // The opposite picture: every verdict flips.
+        let other = |r: Role, k: CurrentKind, v: f64| match (r, k) {
+            (Role::Lnmpc, CurrentKind::Constant) => 40.0,
+            (Role::Pi, CurrentKind::Constant) => 20.0,
+            (Role::Pi, CurrentKind::Varying) => 20.0 + 20.0 * v,
+            (Role::Lnmpc, CurrentKind::Varying) => 20.0 + 200.0 * v,
+            (Role::AoLos, CurrentKind::Varying) => 2.0 * (20.0 + 200.0 * v),
+            _ => 30.0,
+        };
+        let mut res = results(&study, other);
+        for r in &mut res {
+            r.metrics.ss_rms_heading_offset = 1f64.to_radians();
+        }
+        let v = verdicts(&study, &res);
+        assert!(v.iter().all(|x| x.reproduced == Some(false)), "{v:#?}");
+    }
+
+    #[test]
+    fn missing_roles_are_not_evaluated() {
+        let study = Study::new(StudySettings::quick(), crate::study::dev_set()).unwrap();
+        let v = verdicts(&study, &results(&study, |_, _, _| 10.0));
+        assert_eq!(v[3].reproduced, None);
+        assert!(v[3].evidence.contains("no AO-LOS"));
+    }
+}
