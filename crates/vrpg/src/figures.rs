@@ -100,6 +100,30 @@ fn segments(pts: &[(f64, f64)], jump: Option<f64>) -> Vec<&[(f64, f64)]> {
     out
 }
 
+/// Split `pts` further at sharp turns (more than 90° in screen space, `(kx, ky)` pixels per unit), sharing
+/// the turning vertex. plotters joins thick polylines with unbounded miters, so a near-reversal (a spike
+/// in r_e, say) would otherwise be drawn as a long needle far outside the data.
+fn split_sharp(pts: &[(f64, f64)], kx: f64, ky: f64) -> Vec<&[(f64, f64)]> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for k in 1..pts.len().saturating_sub(1) {
+        let a = (
+            (pts[k].0 - pts[k - 1].0) * kx,
+            (pts[k].1 - pts[k - 1].1) * ky,
+        );
+        let b = (
+            (pts[k + 1].0 - pts[k].0) * kx,
+            (pts[k + 1].1 - pts[k].1) * ky,
+        );
+        if a.0 * b.0 + a.1 * b.1 < 0.0 {
+            out.push(&pts[start..=k]);
+            start = k;
+        }
+    }
+    out.push(&pts[start..]);
+    out
+}
+
 /// Tick labels without trailing zeros ("20" not "20.0", "0.05" not "0.05000000000000001").
 fn tick(v: &f64) -> String {
     let s = format!("{v:.6}");
@@ -243,7 +267,13 @@ fn draw_panel<DB: DrawingBackend>(
             });
             continue;
         }
-        for (k, seg) in segments(&l.pts, l.wrap_jump).into_iter().enumerate() {
+        let (w, h) = area.dim_in_pixel();
+        let (kx, ky) = (w as f64 / (xr.1 - xr.0), h as f64 / (yr.1 - yr.0));
+        let pieces: Vec<&[(f64, f64)]> = segments(&l.pts, l.wrap_jump)
+            .into_iter()
+            .flat_map(|seg| split_sharp(seg, kx, ky))
+            .collect();
+        for (k, seg) in pieces.into_iter().enumerate() {
             let anno = if l.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(
