@@ -17,6 +17,7 @@
 //! - [`observer`], [`guidance`], [`control`] — the three controller parts
 //! - [`solver`] — the LNMPC optimal control problem and its PANOC solver
 //! - [`sim`] — the closed-loop engine and recorders
+//! - [`metrics`] — performance indices of a run (IAE, ISE, ITAE, RMS, effort, saturation, solve times)
 //! - [`scenario`] — serialisable run descriptions, presets, builders
 
 #![deny(missing_docs)]
@@ -27,6 +28,7 @@ pub mod env;
 pub mod error;
 pub mod guidance;
 pub mod math;
+pub mod metrics;
 pub mod model;
 pub mod observer;
 pub mod path;
