@@ -8,11 +8,11 @@
 use crate::control::{InnerLoop, NasmcInnerLoop, NasmcSettings, PiGains, PiInnerLoop};
 use crate::env::{Current, GaussMarkovCurrent};
 use crate::guidance::{Guidance, InputBox, LnmpcGuidance, LyapunovGains, LyapunovLaw, Reference};
-use crate::solver::LnmpcSettings;
 use crate::model::{NominalDamping, NominalModel, Plant, PlantState, VehicleParams};
 use crate::observer::{Aekf, AekfSettings, SideslipObserver};
 use crate::path::{Circle, Lemniscate, Path, StraightLine, WaypointSpline};
 use crate::sim::{Rates, Simulation, SimulationParts};
+use crate::solver::LnmpcSettings;
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 

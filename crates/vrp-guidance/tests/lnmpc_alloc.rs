@@ -33,7 +33,11 @@ fn solve_and_guidance_step_do_not_allocate() {
     let mut chi = [9.2, 0.0, 1.5];
     // One solve before counting: the first call into the standard library's clock may set up
     // process-wide state once; what matters is that steps allocate nothing.
-    let warm = OcpProblem { chi0: chi, psid_dot: &psid, params: OcpParams::default() };
+    let warm = OcpProblem {
+        chi0: chi,
+        psid_dot: &psid,
+        params: OcpParams::default(),
+    };
     solver.solve(&warm, InitialGuess::Auxiliary).unwrap();
     let before = ALLOCS.load(Ordering::Relaxed);
     for k in 0..20 {
@@ -42,7 +46,11 @@ fn solve_and_guidance_step_do_not_allocate() {
             psid_dot: &psid,
             params: OcpParams::default(),
         };
-        let g = if k == 0 { InitialGuess::Auxiliary } else { InitialGuess::Shifted };
+        let g = if k == 0 {
+            InitialGuess::Auxiliary
+        } else {
+            InitialGuess::Shifted
+        };
         solver.solve(&prob, g).unwrap();
         chi = solver.predicted_states()[1];
     }
@@ -63,12 +71,23 @@ fn solve_and_guidance_step_do_not_allocate() {
             point: c.eval(zeta),
             reference: Reference::default(),
             beta_hat: 0.0,
-            errors: VrpErrors { x_e: 3.0 - 0.1 * k as f64, y_e: 1.0, psi_e: 0.3, ..Default::default() },
+            errors: VrpErrors {
+                x_e: 3.0 - 0.1 * k as f64,
+                y_e: 1.0,
+                psi_e: 0.3,
+                ..Default::default()
+            },
             input_box: Default::default(),
         };
         law.step(&ctx);
     }
     let law_allocs = ALLOCS.load(Ordering::Relaxed) - before;
-    assert_eq!(solver_allocs, 0, "solver allocated {solver_allocs} times in 20 solves");
-    assert_eq!(law_allocs, 0, "guidance law allocated {law_allocs} times in 20 steps");
+    assert_eq!(
+        solver_allocs, 0,
+        "solver allocated {solver_allocs} times in 20 solves"
+    );
+    assert_eq!(
+        law_allocs, 0,
+        "guidance law allocated {law_allocs} times in 20 steps"
+    );
 }

@@ -63,7 +63,9 @@ fn converged_mode_matches_ipopt_on_every_case() {
             "all" => ClfMode::All,
             _ => ClfMode::Off,
         };
-        let terminal_diag = case["terminal_diag"].as_array().map(|a| [f(&a[0]), f(&a[1]), f(&a[2])]);
+        let terminal_diag = case["terminal_diag"]
+            .as_array()
+            .map(|a| [f(&a[0]), f(&a[1]), f(&a[2])]);
         let n = base["horizon_steps"].as_u64().unwrap() as usize;
         let settings = LnmpcSettings {
             cost_form,
@@ -142,7 +144,12 @@ fn converged_mode_matches_ipopt_on_every_case() {
         eprintln!("{label}: worst |du| {worst_u:.2e}, worst rel dcost {worst_c:.2e}, max iterations {max_it}");
     }
     eprintln!("CLF-all: {all_worse}/{all_total} states in a worse local minimum than IPOPT's best");
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     assert!(
         (all_worse as f64) <= ALL_WORSE_MAX * all_total as f64,
         "CLF-all: {all_worse}/{all_total} worse local minima"

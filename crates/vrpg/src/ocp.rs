@@ -13,8 +13,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use vrp_guidance::guidance::{InputBox, LyapunovGains};
 use vrp_guidance::solver::{
-    ClfMode, CostForm, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem,
-    SolverMode,
+    ClfMode, CostForm, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolverMode,
 };
 
 /// `settings` of the input file.

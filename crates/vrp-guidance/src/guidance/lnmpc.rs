@@ -236,7 +236,11 @@ mod tests {
             assert!(!g.report().fallback, "{fault:?}: first solve is clean");
             let c2 = g.step(&ctx);
             assert!(g.report().fallback, "{fault:?}: second solve is faulted");
-            assert_eq!((c2.u_ref, c2.r_ref), h, "{fault:?}: fallback is the clipped law");
+            assert_eq!(
+                (c2.u_ref, c2.r_ref),
+                h,
+                "{fault:?}: fallback is the clipped law"
+            );
             assert!(c1.u_ref.is_finite());
         }
     }

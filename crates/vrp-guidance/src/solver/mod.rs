@@ -156,8 +156,11 @@ pub struct LnmpcSettings {
     /// Warm start from the shifted previous solution (else cold start from the auxiliary-law
     /// rollout every step). Default true.
     pub warm_start: bool,
-    /// L-BFGS memory, in [1, 100]. Default 10.
+    /// L-BFGS memory, in [1, 100]. Default 20.
     pub lbfgs_memory: usize,
+    /// Warm start keeps the quasi-Newton pairs (shifted by one stage) and the Lipschitz estimate of the
+    /// previous solve. Default true.
+    pub lbfgs_warm: bool,
     /// Test hook: inject a solver fault every `fault_every` steps. Default none.
     pub fault: FaultInjection,
     /// Period (in solves, ≥ 1) of the injected fault. Default 1 (every solve).
@@ -181,7 +184,8 @@ impl Default for LnmpcSettings {
             rti_iterations: 3,
             time_budget_us: 20_000.0,
             warm_start: true,
-            lbfgs_memory: 10,
+            lbfgs_memory: 20,
+            lbfgs_warm: true,
             fault: FaultInjection::None,
             fault_every: 1,
         }

@@ -451,8 +451,8 @@ mod tests {
                     up[i] += h;
                     let mut um = u.clone();
                     um[i] -= h;
-                    let fd = (obj.cost(&up, &prob, &mut st) - obj.cost(&um, &prob, &mut st))
-                        / (2.0 * h);
+                    let fd =
+                        (obj.cost(&up, &prob, &mut st) - obj.cost(&um, &prob, &mut st)) / (2.0 * h);
                     assert!(
                         (fd - g[i]).abs() < 1e-5 * (1.0 + fd.abs()),
                         "{form:?} {clf:?} i={i}: adjoint {} vs fd {fd}",

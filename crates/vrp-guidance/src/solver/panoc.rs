@@ -80,6 +80,8 @@ pub struct LnmpcSolver {
     sol_states: Vec<[f64; 3]>,
     has_solution: bool,
     solves: u64,
+    /// Lipschitz estimate at the end of the last solve (0: none), carried into warm starts.
+    lip: f64,
 }
 
 impl LnmpcSolver {
@@ -113,6 +115,7 @@ impl LnmpcSolver {
             sol_states: vec![[0.0; 3]; n + 1],
             has_solution: false,
             solves: 0,
+            lip: 0.0,
         })
     }
 
@@ -130,6 +133,8 @@ impl LnmpcSolver {
     pub fn reset(&mut self) {
         self.has_solution = false;
         self.solves = 0;
+        self.lip = 0.0;
+        self.mem_len = 0;
     }
 
     /// The input sequence of the last solve (N inputs `[u, r]`).
@@ -240,6 +245,67 @@ impl LnmpcSolver {
         }
     }
 
+    /// Lipschitz estimate of ∇J by a small perturbation of `self.u` (OpEn's initialisation); uses
+    /// `self.grad` at `self.u`.
+    fn estimate_lipschitz(&mut self, prob: &OcpProblem<'_>, evals: &mut u32) -> f64 {
+        let n2 = self.u.len();
+        let mut hh = 0.0;
+        for i in 0..n2 {
+            let h = (1e-6 * self.u[i].abs()).max(1e-6);
+            self.u_new[i] = self.u[i] + h;
+            hh += h * h;
+        }
+        self.obj.cost_grad(
+            &self.u_new,
+            prob,
+            &mut self.states,
+            &mut self.sens,
+            &mut self.grad_new,
+        );
+        *evals += 1;
+        let mut dg = 0.0;
+        for i in 0..n2 {
+            dg += (self.grad_new[i] - self.grad[i]).powi(2);
+        }
+        let lip = (dg / hh).sqrt().clamp(1e-6, 1e12);
+        if lip.is_finite() {
+            lip
+        } else {
+            1.0
+        }
+    }
+
+    /// Warm start of the quasi-Newton memory: shift every stored pair by one stage, as the inputs are
+    /// shifted (the last stage's entries become 0), and drop pairs that lose their curvature. The
+    /// problem changes little between guidance steps near the path, so the previous curvature is a far
+    /// better start than none; the envelope line search keeps convergence whatever the pairs are.
+    fn shift_memory(&mut self) {
+        let n2 = self.u.len();
+        let m = self.rho_mem.len();
+        for j in 0..self.mem_len {
+            let idx = (self.mem_head + m - 1 - j) % m;
+            let (mut sy, mut ss) = (0.0, 0.0);
+            for i in 0..n2 {
+                let (sv, yv) = if i + 2 < n2 {
+                    (self.s_mem[idx * n2 + i + 2], self.y_mem[idx * n2 + i + 2])
+                } else {
+                    (0.0, 0.0)
+                };
+                self.s_mem[idx * n2 + i] = sv;
+                self.y_mem[idx * n2 + i] = yv;
+                sy += sv * yv;
+                ss += sv * sv;
+            }
+            if !(sy > 1e-12 * ss && ss > 0.0) {
+                // A pair lost its curvature: start the memory afresh (rare).
+                self.mem_len = 0;
+                self.mem_head = 0;
+                return;
+            }
+            self.rho_mem[idx] = 1.0 / sy;
+        }
+    }
+
     /// Store the pair `s = u_new − u`, `y = r_new − r` if it has enough curvature.
     fn lbfgs_push(&mut self) {
         let n2 = self.u.len();
@@ -266,7 +332,11 @@ impl LnmpcSolver {
         self.mem_len = (self.mem_len + 1).min(m);
     }
 
-    fn initial_guess(&mut self, prob: &OcpProblem<'_>, guess: InitialGuess<'_>) -> Result<(), OcpError> {
+    fn initial_guess(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        guess: InitialGuess<'_>,
+    ) -> Result<(), OcpError> {
         let n = self.obj.n;
         match guess {
             InitialGuess::Shifted if self.has_solution => {
@@ -314,10 +384,11 @@ impl LnmpcSolver {
         let t0 = Instant::now();
         let n = self.obj.n;
         prob.check(n)?;
+        let warm = matches!(guess, InitialGuess::Shifted) && self.has_solution;
         self.initial_guess(prob, guess)?;
         self.solves += 1;
         let half = clf_halfplane(&prob.chi0, &prob.params);
-        let (status, iterations, residual, evals) = self.panoc(prob, half, t0);
+        let (status, iterations, residual, evals) = self.panoc(prob, half, t0, warm);
         // Publish the solution ubar (feasible by construction) and its predicted states.
         let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
         for k in 0..n {
@@ -365,6 +436,7 @@ impl LnmpcSolver {
         prob: &OcpProblem<'_>,
         half: ([f64; 2], f64),
         t0: Instant,
+        warm: bool,
     ) -> (SolverStatus, u32, f64, u32) {
         let s = &self.settings;
         let (limit, check_conv) = match s.mode {
@@ -372,46 +444,37 @@ impl LnmpcSolver {
             SolverMode::Rti => (s.rti_iterations, false),
         };
         let (tol, budget) = (s.tolerance, s.time_budget_us);
-        self.mem_len = 0;
-        self.mem_head = 0;
+        let carry = warm && s.lbfgs_warm && self.lip > 0.0;
+        if carry {
+            self.shift_memory();
+        } else {
+            self.mem_len = 0;
+            self.mem_head = 0;
+        }
         let mut evals = 0u32;
 
         // Start from a feasible point.
         let mut u = std::mem::take(&mut self.u);
         self.project(&mut u, prob, half);
         self.u = u;
-        let mut f_u = self
-            .obj
-            .cost_grad(&self.u, prob, &mut self.states, &mut self.sens, &mut self.grad);
+        let mut f_u = self.obj.cost_grad(
+            &self.u,
+            prob,
+            &mut self.states,
+            &mut self.sens,
+            &mut self.grad,
+        );
         evals += 1;
         if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
             self.ubar.copy_from_slice(&self.u);
             return (SolverStatus::NumericalFailure, 0, f64::NAN, evals);
         }
-        // Lipschitz estimate of ∇J by a small perturbation (OpEn's initialisation).
         let n2 = self.u.len();
-        let mut hh = 0.0;
-        for i in 0..n2 {
-            let h = (1e-6 * self.u[i].abs()).max(1e-6);
-            self.u_new[i] = self.u[i] + h;
-            hh += h * h;
-        }
-        self.obj.cost_grad(
-            &self.u_new,
-            prob,
-            &mut self.states,
-            &mut self.sens,
-            &mut self.grad_new,
-        );
-        evals += 1;
-        let mut dg = 0.0;
-        for i in 0..n2 {
-            dg += (self.grad_new[i] - self.grad[i]).powi(2);
-        }
-        let mut lip = (dg / hh).sqrt().clamp(1e-6, 1e12);
-        if !lip.is_finite() {
-            lip = 1.0;
-        }
+        let mut lip = if carry {
+            self.lip
+        } else {
+            self.estimate_lipschitz(prob, &mut evals)
+        };
         let mut gamma = 0.95 / lip;
 
         let mut ubar = std::mem::take(&mut self.ubar);
@@ -432,6 +495,7 @@ impl LnmpcSolver {
                     return (SolverStatus::NumericalFailure, it, f64::NAN, evals);
                 }
                 if f_bar <= f_u - gr + 0.5 * lip * rr + 1e-12 * f_u.abs() || tries >= 60 {
+                    self.lip = lip;
                     break;
                 }
                 lip *= 2.0;
