@@ -158,8 +158,9 @@ pub struct LnmpcSettings {
     pub warm_start: bool,
     /// L-BFGS memory, in [1, 100]. Default 20.
     pub lbfgs_memory: usize,
-    /// Warm start keeps the quasi-Newton pairs (shifted by one stage) and the Lipschitz estimate of the
-    /// previous solve. Default true.
+    /// Experimental: a warm start also keeps the quasi-Newton pairs (shifted by one stage) and the
+    /// Lipschitz estimate of the previous solve. Default false: measured on the paper's closed loop it
+    /// made convergence much slower (the carried estimate only ever grows, so the step shrinks).
     pub lbfgs_warm: bool,
     /// Test hook: inject a solver fault every `fault_every` steps. Default none.
     pub fault: FaultInjection,
@@ -185,7 +186,7 @@ impl Default for LnmpcSettings {
             time_budget_us: 20_000.0,
             warm_start: true,
             lbfgs_memory: 20,
-            lbfgs_warm: true,
+            lbfgs_warm: false,
             fault: FaultInjection::None,
             fault_every: 1,
         }
