@@ -179,6 +179,7 @@ impl LnmpcSolver {
     }
 
     /// `ubar = Π(u − γ g)`, `r = u − ubar`.
+    #[allow(clippy::too_many_arguments)] // all borrowed buffers of one step; a struct would only rename them
     fn forward_backward(
         &self,
         u: &[f64],
@@ -217,8 +218,8 @@ impl LnmpcSolver {
             let y = &self.y_mem[idx * n2..(idx + 1) * n2];
             let a = self.rho_mem[idx] * dot(s, &self.d);
             self.alpha[idx] = a;
-            for i in 0..n2 {
-                self.d[i] -= a * y[i];
+            for (di, yi) in self.d.iter_mut().zip(y) {
+                *di -= a * yi;
             }
         }
         let newest = (self.mem_head + m - 1) % m;
@@ -236,8 +237,8 @@ impl LnmpcSolver {
             let y = &self.y_mem[idx * n2..(idx + 1) * n2];
             let b = self.rho_mem[idx] * dot(y, &self.d);
             let a = self.alpha[idx];
-            for i in 0..n2 {
-                self.d[i] += (a - b) * s[i];
+            for (di, si) in self.d.iter_mut().zip(s) {
+                *di += (a - b) * si;
             }
         }
         for v in self.d.iter_mut() {
