@@ -156,8 +156,12 @@ pub struct LnmpcSettings {
     /// Warm start from the shifted previous solution (else cold start from the auxiliary-law
     /// rollout every step). Default true.
     pub warm_start: bool,
-    /// L-BFGS memory, in [1, 100]. Default 10.
+    /// L-BFGS memory, in [1, 100]. Default 20.
     pub lbfgs_memory: usize,
+    /// Experimental: a warm start also keeps the quasi-Newton pairs (shifted by one stage) and the
+    /// Lipschitz estimate of the previous solve. Default false: measured on the paper's closed loop it
+    /// made convergence much slower (the carried estimate only ever grows, so the step shrinks).
+    pub lbfgs_warm: bool,
     /// Test hook: inject a solver fault every `fault_every` steps. Default none.
     pub fault: FaultInjection,
     /// Period (in solves, ≥ 1) of the injected fault. Default 1 (every solve).
@@ -181,7 +185,8 @@ impl Default for LnmpcSettings {
             rti_iterations: 3,
             time_budget_us: 20_000.0,
             warm_start: true,
-            lbfgs_memory: 10,
+            lbfgs_memory: 20,
+            lbfgs_warm: false,
             fault: FaultInjection::None,
             fault_every: 1,
         }
