@@ -16,6 +16,7 @@
 //! - [`vrp`]: VRP errors and their derivatives
 //! - [`observer`], [`guidance`], [`control`]: the three controller parts
 //! - [`sim`]: the closed-loop engine and recorders
+//! - [`fault`]: fault-injection wrappers for reliability tests
 //! - [`scenario`]: serialisable run descriptions, presets, builders
 
 #![deny(missing_docs)]
@@ -24,6 +25,7 @@
 pub mod control;
 pub mod env;
 pub mod error;
+pub mod fault;
 pub mod guidance;
 pub mod math;
 pub mod model;

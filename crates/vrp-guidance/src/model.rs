@@ -24,6 +24,9 @@
 use crate::math::{ned_to_body, rot2};
 use nalgebra::{Matrix3, Vector3};
 
+/// Largest magnitude accepted for any mass, damping or actuator coefficient (SI units).
+pub const MAX_COEFFICIENT: f64 = 1e9;
+
 /// Physical parameters of a 3-DOF vehicle (SI units). Surge–sway–yaw, CG on the centre line.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -194,8 +197,11 @@ impl VehicleParams {
             ),
             ("vehicle.yaw_torque_max", self.yaw_torque_max),
         ];
+        // Bounds keep every product in the model (e.g. m·a, X_|u|u·u², with |ν| ≤ 20) far from
+        // overflow and the inverse inertia well scaled: [10⁻³, 10⁹] in SI units.
         for (f, v) in positive {
             E::require_positive(f, v)?;
+            E::require_in_range(f, v, 1e-3, MAX_COEFFICIENT)?;
         }
         let non_negative = [
             ("vehicle.d11", self.d11),
@@ -206,13 +212,18 @@ impl VehicleParams {
             ("vehicle.n_rr", self.n_rr),
         ];
         for (f, v) in non_negative {
-            E::require_in_range(f, v, 0.0, f64::INFINITY)?;
+            E::require_in_range(f, v, 0.0, MAX_COEFFICIENT)?;
         }
-        E::require_finite("vehicle.m23", self.m23)?;
-        E::require_finite("vehicle.mass_xg", self.mass_xg)?;
-        E::require_finite("vehicle.d23", self.d23)?;
-        E::require_finite("vehicle.d32", self.d32)?;
-        if self.m22 * self.m33 - self.m23 * self.m23 <= 0.0 {
+        for (f, v) in [
+            ("vehicle.m23", self.m23),
+            ("vehicle.mass_xg", self.mass_xg),
+            ("vehicle.d23", self.d23),
+            ("vehicle.d32", self.d32),
+        ] {
+            E::require_in_range(f, v, -MAX_COEFFICIENT, MAX_COEFFICIENT)?;
+        }
+        // Relative test: a determinant that is a rounding error of m22·m33 makes M⁻¹ meaningless.
+        if self.m22 * self.m33 - self.m23 * self.m23 <= 1e-9 * self.m22 * self.m33 {
             return Err(E::Invalid {
                 field: "vehicle.m23".into(),
                 message: format!(

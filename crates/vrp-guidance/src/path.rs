@@ -5,6 +5,14 @@
 
 use crate::ConfigError;
 
+/// Largest coordinate magnitude accepted for positions (m): 10⁴ km, beyond any mission and far from
+/// where squaring a coordinate could overflow.
+pub const MAX_COORDINATE: f64 = 1e7;
+
+/// Smallest radius / path scale accepted (m): below this the path parameter rate `U_d/‖P_d′‖` (Eq. 8)
+/// would outrun any integration step.
+pub const MIN_PATH_SCALE: f64 = 1e-3;
+
 /// Position and derivatives of a path at one ζ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathPoint {
@@ -165,6 +173,15 @@ impl WaypointSpline {
     /// Spline through `waypoints` (m). Needs ≥ 2 distinct consecutive points.
     pub fn new(waypoints: &[[f64; 2]]) -> Result<Self, ConfigError> {
         let n = waypoints.len();
+        if n > Self::MAX_WAYPOINTS {
+            return Err(ConfigError::Invalid {
+                field: "path.waypoints".into(),
+                message: format!(
+                    "{n} waypoints given; at most {} are accepted",
+                    Self::MAX_WAYPOINTS
+                ),
+            });
+        }
         if n < 2 {
             return Err(ConfigError::Invalid {
                 field: "path.waypoints".into(),
@@ -214,10 +231,63 @@ impl WaypointSpline {
                 }
             }
         }
-        Ok(Self {
+        let spline = Self {
             pts: waypoints.to_vec(),
             m,
-        })
+        };
+        spline.check_regular()?;
+        Ok(spline)
+    }
+
+    /// Most waypoints accepted.
+    pub const MAX_WAYPOINTS: usize = 100_000;
+
+    /// `‖P_d′(ζ)‖` must stay away from zero on every segment, or ζ̇ = U_d/‖P_d′‖ (Eq. 8) blows up: a
+    /// natural spline through a reversal such as `[0,0] → [10,0] → [0,0]` has a cusp with `P_d′ = 0`.
+    /// The speed on a segment is sampled at 64 points and every local minimum refined by golden-section
+    /// search; the minimum must exceed 10⁻³ × the shorter adjacent chord.
+    fn check_regular(&self) -> Result<(), ConfigError> {
+        const N: usize = 64;
+        for i in 0..self.pts.len() - 1 {
+            let speed = |t: f64| self.segment(i, t).speed();
+            let chord = {
+                let (a, b) = (self.pts[i], self.pts[i + 1]);
+                (b[0] - a[0]).hypot(b[1] - a[1])
+            };
+            let v: Vec<f64> = (0..=N).map(|k| speed(k as f64 / N as f64)).collect();
+            let mut min = v.iter().cloned().fold(f64::INFINITY, f64::min);
+            let mut at = 0.0;
+            for k in 1..N {
+                if v[k] <= v[k - 1] && v[k] <= v[k + 1] {
+                    let (mut lo, mut hi) = ((k - 1) as f64 / N as f64, (k + 1) as f64 / N as f64);
+                    let g = 0.5 * (5f64.sqrt() - 1.0);
+                    for _ in 0..60 {
+                        let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+                        if speed(a) < speed(b) {
+                            hi = b;
+                        } else {
+                            lo = a;
+                        }
+                    }
+                    let t = 0.5 * (lo + hi);
+                    if speed(t) < min {
+                        min = speed(t);
+                        at = t;
+                    }
+                }
+            }
+            if !(min > 1e-3 * chord) {
+                return Err(ConfigError::Invalid {
+                    field: format!("path.waypoints[{}]", i + 1),
+                    message: format!(
+                        "the spline's derivative norm falls to {min:.3e} m per unit zeta at zeta = {:.4} \
+                         (a cusp: the path reverses); it must stay > 1e-3 x the segment length {chord:.3e} m",
+                        i as f64 + at
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The waypoints.
@@ -358,5 +428,20 @@ mod tests {
         fd_check(&s, &[0.3, 1.7, 3.2]);
         assert!(WaypointSpline::new(&[[0.0, 0.0]]).is_err());
         assert!(WaypointSpline::new(&[[0.0, 0.0], [0.0, 0.0]]).is_err());
+    }
+
+    #[test]
+    fn spline_with_a_cusp_is_rejected() {
+        // Out and back along a line: by symmetry P′ = 0 at the middle knot (ζ = 1), so Eq. (8) has no
+        // finite ζ̇ there. A detour that turns keeps P′ ≠ 0 and is accepted.
+        let e = WaypointSpline::new(&[[0.0, 0.0], [10.0, 0.0], [0.0, 0.0]]).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("path.waypoints[") && msg.contains("cusp"),
+            "{msg}"
+        );
+        let reversal_point = WaypointSpline::new(&[[0.0, 0.0], [10.0, 0.0], [0.0, 0.01]]);
+        assert!(reversal_point.is_err(), "near-cusp must be rejected too");
+        assert!(WaypointSpline::new(&[[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]).is_ok());
     }
 }

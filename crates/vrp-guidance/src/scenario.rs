@@ -192,32 +192,73 @@ impl Default for PathConfig {
     }
 }
 
+pub use crate::path::{MAX_COORDINATE, MIN_PATH_SCALE};
+
+fn require_point(field: &str, p: [f64; 2]) -> Result<(), ConfigError> {
+    ConfigError::require_in_range(
+        &format!("{field}[0]"),
+        p[0],
+        -MAX_COORDINATE,
+        MAX_COORDINATE,
+    )?;
+    ConfigError::require_in_range(
+        &format!("{field}[1]"),
+        p[1],
+        -MAX_COORDINATE,
+        MAX_COORDINATE,
+    )
+}
+
 impl PathConfig {
-    /// Build the path and ζ(0).
+    /// ζ(0) as given in the file.
+    pub fn zeta0(&self) -> f64 {
+        match self {
+            PathConfig::Circle { zeta0, .. }
+            | PathConfig::Line { zeta0, .. }
+            | PathConfig::Spline { zeta0, .. }
+            | PathConfig::Lemniscate { zeta0, .. } => *zeta0,
+        }
+    }
+
+    /// Build the path and ζ(0); every field is range-checked here (names as in the scenario file).
     pub fn build(&self) -> Result<(Box<dyn Path>, f64), ConfigError> {
+        // ζ is an angle (circle, lemniscate), an arc length (line) or a knot index (spline): bounded
+        // by the same magnitude as a coordinate so ζ + ζ̇·h keeps its precision.
+        ConfigError::require_in_range("path.zeta0", self.zeta0(), -MAX_COORDINATE, MAX_COORDINATE)?;
         Ok(match self {
             PathConfig::Circle {
                 center,
                 radius,
                 zeta0,
-            } => (Box::new(Circle::new(*center, *radius)?), *zeta0),
+            } => {
+                require_point("path.center", *center)?;
+                ConfigError::require_in_range(
+                    "path.radius",
+                    *radius,
+                    MIN_PATH_SCALE,
+                    MAX_COORDINATE,
+                )?;
+                (Box::new(Circle::new(*center, *radius)?), *zeta0)
+            }
             PathConfig::Line {
                 start,
                 course_deg,
                 zeta0,
             } => {
+                require_point("path.start", *start)?;
                 ConfigError::require_finite("path.course_deg", *course_deg)?;
-                ConfigError::require_finite("path.start", start[0])?;
-                ConfigError::require_finite("path.start", start[1])?;
                 (
                     Box::new(StraightLine {
                         start: *start,
-                        course: course_deg.to_radians(),
+                        course: crate::math::ssa(course_deg.to_radians()),
                     }),
                     *zeta0,
                 )
             }
             PathConfig::Spline { waypoints, zeta0 } => {
+                for (i, w) in waypoints.iter().enumerate() {
+                    require_point(&format!("path.waypoints[{i}]"), *w)?;
+                }
                 (Box::new(WaypointSpline::new(waypoints)?), *zeta0)
             }
             PathConfig::Lemniscate {
@@ -226,10 +267,9 @@ impl PathConfig {
                 b,
                 zeta0,
             } => {
-                ConfigError::require_positive("path.a", *a)?;
-                ConfigError::require_positive("path.b", *b)?;
-                ConfigError::require_finite("path.center", center[0])?;
-                ConfigError::require_finite("path.center", center[1])?;
+                require_point("path.center", *center)?;
+                ConfigError::require_in_range("path.a", *a, MIN_PATH_SCALE, MAX_COORDINATE)?;
+                ConfigError::require_in_range("path.b", *b, MIN_PATH_SCALE, MAX_COORDINATE)?;
                 (
                     Box::new(Lemniscate {
                         center: *center,
@@ -294,6 +334,9 @@ pub enum CurrentConfig {
     },
 }
 
+/// Largest current speed accepted (m/s).
+pub const MAX_CURRENT_SPEED: f64 = 10.0;
+
 fn default_amplitude() -> f64 {
     105.0
 }
@@ -322,6 +365,7 @@ impl Default for CurrentConfig {
 impl CurrentConfig {
     /// Build the current model (seeded with `seed` where stochastic).
     pub fn build(&self, seed: u64) -> Result<Current, ConfigError> {
+        self.validate()?;
         let c = match self {
             CurrentConfig::None => Current::Constant {
                 speed: 0.0,
@@ -360,12 +404,66 @@ impl CurrentConfig {
                 *mu_direction,
                 *sigma_speed,
                 sigma_direction_deg.to_radians(),
-                speed_max.unwrap_or(2.0 * speed),
+                // Default cap 2 × mean, kept within the accepted range.
+                speed_max.unwrap_or((2.0 * speed).min(MAX_CURRENT_SPEED)),
                 seed,
             )),
         };
         c.validate()?;
         Ok(c)
+    }
+
+    /// Range-check every field, naming it as in the scenario file (degrees where the name ends in
+    /// `_deg`). The physical model's own [`Current::validate`] runs again on the converted values.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use ConfigError as E;
+        // Direction angles only enter through sin/cos; any finite value is meaningful and is wrapped.
+        match self {
+            CurrentConfig::None => Ok(()),
+            CurrentConfig::Constant {
+                speed,
+                direction_deg,
+            } => {
+                E::require_in_range("current.speed", *speed, 0.0, MAX_CURRENT_SPEED)?;
+                E::require_finite("current.direction_deg", *direction_deg)
+            }
+            CurrentConfig::Sinusoidal {
+                speed,
+                amplitude_deg,
+                omega,
+                bias_deg,
+            } => {
+                E::require_in_range("current.speed", *speed, 0.0, MAX_CURRENT_SPEED)?;
+                E::require_in_range("current.amplitude_deg", *amplitude_deg, -360.0, 360.0)?;
+                E::require_in_range("current.omega", *omega, 0.0, 100.0)?;
+                E::require_finite("current.bias_deg", *bias_deg)
+            }
+            CurrentConfig::GaussMarkov {
+                speed,
+                direction_deg,
+                mu_speed,
+                mu_direction,
+                sigma_speed,
+                sigma_direction_deg,
+                speed_max,
+            } => {
+                E::require_in_range("current.speed", *speed, 0.0, MAX_CURRENT_SPEED)?;
+                E::require_finite("current.direction_deg", *direction_deg)?;
+                E::require_in_range("current.mu_speed", *mu_speed, 0.0, 10.0)?;
+                E::require_in_range("current.mu_direction", *mu_direction, 0.0, 10.0)?;
+                E::require_in_range("current.sigma_speed", *sigma_speed, 0.0, 10.0)?;
+                E::require_in_range(
+                    "current.sigma_direction_deg",
+                    *sigma_direction_deg,
+                    0.0,
+                    360.0,
+                )?;
+                if let Some(m) = speed_max {
+                    E::require_in_range("current.speed_max", *m, *speed, MAX_CURRENT_SPEED)?;
+                }
+                Ok(())
+            }
+        }
     }
 
     /// The same current with its speed replaced (for the robustness sweep).
@@ -454,6 +552,37 @@ pub const INNER_LOOPS: &[(&str, &str)] = &[(
 
 /// Sideslip observers by name.
 pub const OBSERVERS: &[(&str, &str)] = &[("none", "no observer: beta_hat = 0")];
+
+/// Longest run name accepted (characters).
+pub const MAX_NAME_LEN: usize = 64;
+
+/// A run name becomes a folder under the chosen output directory, so it must be one plain path
+/// component: 1–64 characters from `A–Z a–z 0–9 _ - .`, not starting with `.` (which would also
+/// collide with the hidden `.NAME.partial` work folder). This keeps every output under `--out`.
+pub fn validate_name(name: &str) -> Result<(), ConfigError> {
+    let bad = |why: &str| {
+        ConfigError::Invalid {
+        field: "name".into(),
+        message: format!("{name:?} {why}; allowed: 1-{MAX_NAME_LEN} characters from A-Z a-z 0-9 _ - . not starting with '.'"),
+    }
+    };
+    if name.is_empty() {
+        return Err(bad("is empty"));
+    }
+    if name.chars().count() > MAX_NAME_LEN {
+        return Err(bad("is too long"));
+    }
+    if name.starts_with('.') {
+        return Err(bad("starts with '.'"));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
+    {
+        return Err(bad(&format!("contains {c:?}")));
+    }
+    Ok(())
+}
 
 /// Built-in scenario presets by name, with a description.
 pub const PRESETS: &[(&str, &str)] = &[
@@ -556,6 +685,7 @@ impl Scenario {
 
     /// Check every field; the first problem found is returned, naming its field.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        validate_name(&self.name)?;
         if !(self.duration > 0.0 && self.duration <= 1e7) {
             return Err(ConfigError::OutOfRange {
                 field: "duration".into(),
@@ -565,13 +695,10 @@ impl Scenario {
         }
         self.plant_params()?.validate()?;
         let i = &self.initial;
-        for (f, v) in [
-            ("initial.x", i.x),
-            ("initial.y", i.y),
-            ("initial.psi_deg", i.psi_deg),
-        ] {
-            ConfigError::require_finite(f, v)?;
-        }
+        ConfigError::require_in_range("initial.x", i.x, -MAX_COORDINATE, MAX_COORDINATE)?;
+        ConfigError::require_in_range("initial.y", i.y, -MAX_COORDINATE, MAX_COORDINATE)?;
+        // The heading only enters through sin/cos and is wrapped by ssa once, in build().
+        ConfigError::require_finite("initial.psi_deg", i.psi_deg)?;
         for (f, v) in [("initial.u", i.u), ("initial.v", i.v), ("initial.r", i.r)] {
             ConfigError::require_in_range(f, v, -20.0, 20.0)?;
         }
@@ -629,6 +756,12 @@ impl Scenario {
 
     /// Validate and assemble the closed loop.
     pub fn build(&self) -> Result<Simulation, ConfigError> {
+        Simulation::new(self.parts()?)
+    }
+
+    /// Validate and build the parts of the closed loop without assembling them, so a caller can wrap
+    /// or replace a component (e.g. with [`crate::fault`] wrappers) before [`Simulation::new`].
+    pub fn parts(&self) -> Result<SimulationParts, ConfigError> {
         self.validate()?;
         let plant = Plant::new(self.plant_params()?)?;
         let current = self.current.build(self.seed)?;
@@ -644,7 +777,7 @@ impl Scenario {
                 self.initial.r,
             ],
         };
-        Simulation::new(SimulationParts {
+        Ok(SimulationParts {
             plant,
             current,
             path,

@@ -54,7 +54,8 @@ impl Default for Rates {
 
 fn ratio(field: &str, big: f64, small: f64) -> Result<u64, ConfigError> {
     let k = (big / small).round();
-    if k < 1.0 || ((k * small - big).abs() > 1e-9 * big.max(1.0)) {
+    // Relative tolerance: 0.1/0.01 is 10.000000000000002 in binary, but 0.01 vs 0.00333 is not whole.
+    if k < 1.0 || ((k * small - big).abs() > 1e-9 * big) {
         return Err(ConfigError::Invalid {
             field: field.into(),
             message: format!("{big} s is not a whole multiple (≥ 1) of {small} s"),
@@ -116,6 +117,75 @@ pub struct Sample {
     pub observer: Option<ObserverReport>,
     /// Inner-loop internals.
     pub inner: crate::control::InnerLoopReport,
+}
+
+impl Sample {
+    /// The first signal of this sample that is NaN or infinite, by name, or `None` if all are finite
+    /// (optional fields count only when present).
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let e = &self.errors;
+        let g = &self.guidance;
+        let checks: [(&'static str, bool); 12] = [
+            ("time", self.t.is_finite()),
+            ("pose eta", fin(&self.eta)),
+            ("velocity nu", fin(&self.nu)),
+            (
+                "path parameter zeta / P_d",
+                self.zeta.is_finite() && fin(&self.pd),
+            ),
+            (
+                "VRP errors",
+                fin(&[e.x_e, e.y_e, e.psi_e, e.gamma_d, e.gamma_d_rate]),
+            ),
+            (
+                "crab angle beta / beta_hat",
+                self.beta_true.is_finite() && self.beta_hat.map_or(true, f64::is_finite),
+            ),
+            (
+                "guidance command (u_ref, r_ref)",
+                fin(&[self.command.u_ref, self.command.r_ref]),
+            ),
+            (
+                "inner-loop force/torque",
+                fin(&[self.tau.surge, self.tau.yaw]),
+            ),
+            (
+                "current",
+                fin(&[
+                    self.current.speed,
+                    self.current.direction,
+                    self.current.ned.velocity[0],
+                    self.current.ned.velocity[1],
+                ]),
+            ),
+            (
+                "guidance report (solve_time_us, cost, beta_estimate)",
+                [g.solve_time_us, g.cost, g.beta_estimate]
+                    .iter()
+                    .all(|v| v.map_or(true, f64::is_finite)),
+            ),
+            (
+                "observer report (s_eps, s_beta, lambda)",
+                self.observer.map_or(true, |o| {
+                    fin(&[
+                        o.s_eps[0][0],
+                        o.s_eps[0][1],
+                        o.s_eps[1][0],
+                        o.s_eps[1][1],
+                        o.s_beta,
+                        o.lambda[0],
+                        o.lambda[1],
+                    ])
+                }),
+            ),
+            (
+                "inner-loop report (s_u, s_r, adaptive_max)",
+                fin(&[self.inner.s_u, self.inner.s_r, self.inner.adaptive_max]),
+            ),
+        ];
+        checks.iter().find(|(_, ok)| !ok).map(|(name, _)| *name)
+    }
 }
 
 /// Where samples go.
@@ -184,6 +254,11 @@ pub enum SimError {
         t: f64,
     },
 }
+
+/// Largest initial speed magnitude accepted by [`Simulation::new`] (m/s, rad/s): ground speed ≤ 20
+/// plus a current ≤ 10 gives a relative speed ≤ 30; this leaves margin and keeps the quadratic damping
+/// terms far from overflow.
+pub const MAX_INITIAL_SPEED: f64 = 50.0;
 
 /// Everything a closed-loop run is made of.
 pub struct Simulation {
@@ -254,23 +329,42 @@ impl Simulation {
         p.reference.validate()?;
         p.input_box.validate()?;
         p.current.validate()?;
-        for (i, v) in p
-            .initial
-            .eta
-            .iter()
-            .chain(p.initial.nu_r.iter())
-            .enumerate()
-        {
-            ConfigError::require_finite(&format!("initial[{i}]"), *v)?;
-        }
-        ConfigError::require_finite("path.zeta0", p.initial_zeta)?;
-        let pt = p.path.eval(p.initial_zeta);
-        if !(pt.speed() > 1e-9) || !pt.speed().is_finite() {
+        let (c, v) = (crate::path::MAX_COORDINATE, MAX_INITIAL_SPEED);
+        let x = &p.initial;
+        ConfigError::require_in_range("initial.eta[0] (x)", x.eta[0], -c, c)?;
+        ConfigError::require_in_range("initial.eta[1] (y)", x.eta[1], -c, c)?;
+        ConfigError::require_finite("initial.eta[2] (psi)", x.eta[2])?;
+        ConfigError::require_in_range("initial.nu_r[0] (u_r)", x.nu_r[0], -v, v)?;
+        ConfigError::require_in_range("initial.nu_r[1] (v_r)", x.nu_r[1], -v, v)?;
+        ConfigError::require_in_range("initial.nu_r[2] (r)", x.nu_r[2], -v, v)?;
+        ConfigError::require_in_range("path.zeta0", p.initial_zeta, -c, c)?;
+        // A closed path's ζ lives in [lo, lo + period): reduce ζ(0) once so it starts there too.
+        let initial_zeta = match p.path.period() {
+            Some(per) => {
+                let (lo, _) = p.path.domain();
+                lo + (p.initial_zeta - lo).rem_euclid(per)
+            }
+            None => p.initial_zeta,
+        };
+        let pt = p.path.eval(initial_zeta);
+        let finite =
+            pt.p.iter()
+                .chain(pt.d1.iter())
+                .chain(pt.d2.iter())
+                .all(|v| v.is_finite());
+        if !(finite && pt.speed() > 1e-9) {
             return Err(ConfigError::Invalid {
                 field: "path".into(),
-                message: format!("path derivative norm {} at zeta0 must be > 0", pt.speed()),
+                message: format!(
+                    "at zeta0 = {initial_zeta} the path point is {:?} with derivative norm {}; \
+                     it must be finite with norm > 0",
+                    pt.p,
+                    pt.speed()
+                ),
             });
         }
+        let mut initial = p.initial;
+        initial.eta[2] = ssa(initial.eta[2]);
         Ok(Self {
             plant: p.plant,
             current: p.current,
@@ -283,10 +377,10 @@ impl Simulation {
             rates: p.rates,
             plant_per_inner,
             inner_per_guidance,
-            initial: p.initial,
-            initial_zeta: p.initial_zeta,
-            state: p.initial,
-            zeta: p.initial_zeta,
+            initial,
+            initial_zeta,
+            state: initial,
+            zeta: initial_zeta,
             step: 0,
             command: GuidanceCommand::default(),
             tau: Tau::default(),
@@ -366,6 +460,17 @@ impl Simulation {
         if at_guidance {
             let point = self.path.eval(self.zeta);
             let raw = vrp_errors(&eta, &point, self.reference.ex, self.reference.ud, 0.0);
+            if !(point.p.iter().chain(point.d1.iter()).all(|v| v.is_finite())
+                && [raw.x_e, raw.y_e, raw.gamma_d, raw.gamma_d_rate]
+                    .iter()
+                    .all(|v| v.is_finite()))
+            {
+                return Err(SimError::NonFinite {
+                    signal: "path point P_d(zeta) / VRP errors",
+                    step: self.step,
+                    t,
+                });
+            }
             let beta_hat = self.observer.as_mut().map(|o| {
                 o.update(&ObserverContext {
                     t,
@@ -378,6 +483,16 @@ impl Simulation {
                     ex: self.reference.ex,
                 })
             });
+            // Checked before β̂ reaches ψ_e and the guidance law, so the error names the observer.
+            if let Some(b) = beta_hat {
+                if !b.is_finite() {
+                    return Err(SimError::NonFinite {
+                        signal: "observer beta_hat",
+                        step: self.step,
+                        t,
+                    });
+                }
+            }
             let errors = VrpErrors {
                 psi_e: ssa(raw.gamma_d - beta_hat.unwrap_or(0.0) - eta[2]),
                 ..raw
@@ -407,15 +522,6 @@ impl Simulation {
                     step: self.step,
                     t,
                 });
-            }
-            if let Some(b) = beta_hat {
-                if !b.is_finite() {
-                    return Err(SimError::NonFinite {
-                        signal: "observer beta_hat",
-                        step: self.step,
-                        t,
-                    });
-                }
             }
             sample = Some(Sample {
                 t,
@@ -464,6 +570,15 @@ impl Simulation {
             s.tau = self.tau;
             s.saturated = self.saturated;
             s.inner = self.inner.report();
+            // Nothing non-finite is ever handed to a recorder (no silent NaN in an output file): this
+            // also covers the components' diagnostic reports.
+            if let Some(signal) = s.first_non_finite() {
+                return Err(SimError::NonFinite {
+                    signal,
+                    step: self.step,
+                    t,
+                });
+            }
             if (self.summary.guidance_steps - 1) % self.rates.record_every as u64 == 0 {
                 recorder.record(&s);
             }
@@ -474,9 +589,16 @@ impl Simulation {
         self.summary.plant_steps = self.step;
         self.summary.duration = self.time();
         let x = &self.state;
-        if !(x.eta.iter().chain(x.nu_r.iter()).all(|v| v.is_finite()) && self.zeta.is_finite()) {
+        if !x.eta.iter().chain(x.nu_r.iter()).all(|v| v.is_finite()) {
             return Err(SimError::NonFinite {
-                signal: "plant state",
+                signal: "plant state (eta, nu_r)",
+                step: self.step,
+                t: self.time(),
+            });
+        }
+        if !self.zeta.is_finite() {
+            return Err(SimError::NonFinite {
+                signal: "path parameter zeta",
                 step: self.step,
                 t: self.time(),
             });

@@ -5,21 +5,41 @@ use std::path::Path;
 use vrp_guidance::scenario::Scenario;
 
 /// Parse a scenario from TOML text and validate it. `origin` names the source in errors.
+///
+/// Every error is one line: `ORIGIN: line L, column C: MESSAGE` for TOML syntax/type errors (toml's
+/// own messages are multi-line with a source excerpt; only the message is kept, newlines folded), and
+/// `ORIGIN: FIELD = VALUE is out of range: ALLOWED` (or `ORIGIN: FIELD: PROBLEM`) for validation errors.
 pub fn parse_scenario(text: &str, origin: &str) -> Result<Scenario> {
     let scn: Scenario = toml::from_str(text).map_err(|e| {
-        // toml's messages are multi-line with a source excerpt; keep the first line and the location.
-        let msg = e.message().trim().to_string();
+        let msg = one_line(e.message());
         match e.span() {
             Some(span) => {
-                let line = text[..span.start.min(text.len())].lines().count().max(1);
-                anyhow::anyhow!("{origin}: line {line}: {msg}")
+                // Byte offsets: count newlines on bytes, never slice the str (a span may fall inside
+                // a multi-byte character).
+                let start = span.start.min(text.len());
+                let before = &text.as_bytes()[..start];
+                let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+                let col_start = before
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |i| i + 1);
+                let column = String::from_utf8_lossy(&before[col_start..])
+                    .chars()
+                    .count()
+                    + 1;
+                anyhow::anyhow!("{origin}: line {line}, column {column}: {msg}")
             }
             None => anyhow::anyhow!("{origin}: {msg}"),
         }
     })?;
     scn.validate()
-        .map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("{origin}: {}", one_line(&e.to_string())))?;
     Ok(scn)
+}
+
+/// Fold a message onto one line (newlines and runs of whitespace become single spaces).
+pub fn one_line(msg: &str) -> String {
+    msg.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// A preset by name, or a TOML file by path.

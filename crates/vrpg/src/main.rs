@@ -3,8 +3,10 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use vrp_guidance::fault::{Fault, FaultyGuidance, FaultyInnerLoop, FaultyObserver, ZeroObserver};
 use vrp_guidance::scenario::{Scenario, GUIDANCE_LAWS, INNER_LOOPS, OBSERVERS, PRESETS};
-use vrpg::config::load_scenario;
+use vrp_guidance::sim::Simulation;
+use vrpg::config::{load_scenario, one_line};
 use vrpg::output::CsvRecorder;
 
 #[derive(Parser)]
@@ -64,61 +66,120 @@ struct RunArgs {
     /// Replace an existing run folder.
     #[arg(long)]
     force: bool,
+    /// Test hook (hidden): corrupt a component's output, `COMPONENT:VALUE@CALL` with COMPONENT one of
+    /// guidance, inner-loop, observer; VALUE nan, inf, -inf or a number; CALL the zero-based call index.
+    #[arg(long = "inject-fault", hide = true)]
+    inject_fault: Option<String>,
 }
 
 fn main() {
-    if let Err(e) = real_main() {
-        eprintln!("error: {e:#}");
+    // Every failure is one line on stderr and a non-zero exit: 2 for a command-line usage error,
+    // 1 for anything else (bad scenario, run failure, I/O).
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => match e.kind() {
+            clap::error::ErrorKind::DisplayHelp
+            | clap::error::ErrorKind::DisplayVersion
+            | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                let text = e.to_string();
+                let first = text.lines().next().unwrap_or("invalid arguments");
+                let first = first.strip_prefix("error: ").unwrap_or(first);
+                eprintln!("error: {} (see 'vrpg --help')", one_line(first));
+                std::process::exit(2);
+            }
+        },
+    };
+    if let Err(e) = real_main(cli) {
+        // A closed stdout (e.g. `vrpg presets | head -1`) is not an error worth reporting.
+        if e.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+        {
+            std::process::exit(0);
+        }
+        eprintln!("error: {}", one_line(&format!("{e:#}")));
         std::process::exit(1);
     }
 }
 
-fn real_main() -> Result<()> {
-    let cli = Cli::parse();
+/// Write to stdout, returning (not panicking on) errors such as a closed pipe.
+fn out(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes())?;
+    o.flush()?;
+    Ok(())
+}
+
+fn real_main(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(args) => run(args),
-        Command::Presets => {
-            presets();
-            Ok(())
-        }
+        Command::Presets => out(&presets()),
         Command::CheckConfig { file } => {
             let s = load_scenario(&file)?;
-            println!(
-                "{file}: ok (scenario '{}', {} s, guidance {}, inner loop {})",
+            out(&format!(
+                "{file}: ok (scenario '{}', {} s, guidance {}, inner loop {})\n",
                 s.name, s.duration, s.guidance.law, s.inner_loop.kind
-            );
-            Ok(())
+            ))
         }
         Command::Show { scenario } => {
             let s = load_scenario(&scenario)?;
-            print!("{}", toml::to_string(&s)?);
-            Ok(())
+            out(&toml::to_string(&s)?)
         }
     }
 }
 
-fn presets() {
-    println!("Scenario presets:");
-    for (n, d) in PRESETS {
-        println!("  {n:<24} {d}");
+fn presets() -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let mut list = |title: &str, items: &mut dyn Iterator<Item = (String, String)>| {
+        let _ = writeln!(s, "{title}");
+        for (n, d) in items {
+            let _ = writeln!(s, "  {n:<24} {d}");
+        }
+    };
+    let pairs = |l: &'static [(&'static str, &'static str)]| {
+        l.iter().map(|(n, d)| (n.to_string(), d.to_string()))
+    };
+    list("Scenario presets:", &mut pairs(PRESETS));
+    list(
+        "Vehicles (--vehicle):",
+        &mut vrp_guidance::model::VehicleParams::PRESETS
+            .iter()
+            .filter_map(|n| {
+                vrp_guidance::model::VehicleParams::preset(n).map(|p| (n.to_string(), p.provenance))
+            }),
+    );
+    list("Guidance laws (--guidance):", &mut pairs(GUIDANCE_LAWS));
+    list("Inner loops (--inner-loop):", &mut pairs(INNER_LOOPS));
+    list("Observers (--observer):", &mut pairs(OBSERVERS));
+    s
+}
+
+/// Parse the hidden `--inject-fault COMPONENT:VALUE@CALL` test hook.
+fn parse_fault(spec: &str) -> Result<(String, Fault)> {
+    let err = || {
+        anyhow::anyhow!(
+            "--inject-fault '{spec}': expected COMPONENT:VALUE@CALL, e.g. guidance:nan@100 \
+             (COMPONENT guidance | inner-loop | observer; VALUE nan | inf | -inf | a number)"
+        )
+    };
+    let (component, rest) = spec.split_once(':').ok_or_else(err)?;
+    let (value, call) = rest.split_once('@').ok_or_else(err)?;
+    if !matches!(component, "guidance" | "inner-loop" | "observer") {
+        return Err(err());
     }
-    println!("Vehicles (--vehicle):");
-    for n in vrp_guidance::model::VehicleParams::PRESETS {
-        let p = vrp_guidance::model::VehicleParams::preset(n).expect("listed preset exists");
-        println!("  {n:<24} {}", p.provenance);
-    }
-    println!("Guidance laws (--guidance):");
-    for (n, d) in GUIDANCE_LAWS {
-        println!("  {n:<24} {d}");
-    }
-    println!("Inner loops (--inner-loop):");
-    for (n, d) in INNER_LOOPS {
-        println!("  {n:<24} {d}");
-    }
-    println!("Observers (--observer):");
-    for (n, d) in OBSERVERS {
-        println!("  {n:<24} {d}");
-    }
+    let value: f64 = value.parse().map_err(|_| err())?;
+    let at_call: u64 = call.parse().map_err(|_| err())?;
+    Ok((
+        component.to_string(),
+        Fault {
+            at_call,
+            value,
+            channel: 0,
+            persistent: false,
+        },
+    ))
 }
 
 fn apply_overrides(mut s: Scenario, a: &RunArgs) -> Result<Scenario> {
@@ -153,7 +214,23 @@ fn run(args: RunArgs) -> Result<()> {
             dir.display()
         );
     }
-    let mut sim = scn.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut parts = scn.parts().map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(spec) = &args.inject_fault {
+        let (component, fault) = parse_fault(spec)?;
+        match component.as_str() {
+            "guidance" => parts.guidance = Box::new(FaultyGuidance::new(parts.guidance, fault)),
+            "inner-loop" => parts.inner = Box::new(FaultyInnerLoop::new(parts.inner, fault)),
+            _ => {
+                let obs = parts
+                    .observer
+                    .take()
+                    .unwrap_or_else(|| Box::new(ZeroObserver));
+                parts.observer = Some(Box::new(FaultyObserver::new(obs, fault)));
+            }
+        }
+        eprintln!("test hook: injecting {fault:?} into the {component}");
+    }
+    let mut sim = Simulation::new(parts).map_err(|e| anyhow::anyhow!("{e}"))?;
     eprintln!("scenario {}: {}", scn.name, sim.current().describe());
     eprintln!(
         "vehicle {}, guidance {}, inner loop {}, observer {}, {} s",
@@ -168,9 +245,14 @@ fn run(args: RunArgs) -> Result<()> {
     std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     let file = std::fs::File::create(tmp.join("timeseries.csv"))?;
     let mut rec = CsvRecorder::new(std::io::BufWriter::new(file))?;
-    let summary = sim
-        .run_for(scn.duration, &mut rec)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let summary = sim.run_for(scn.duration, &mut rec).map_err(|e| {
+        anyhow::anyhow!(
+            "run '{}' failed: {e}; results not written to {} (partial output left in {})",
+            scn.name,
+            dir.display(),
+            tmp.display()
+        )
+    })?;
     let (_, rows) = rec.finish()?;
     let last = sim.last_sample().copied();
     let json = serde_json::json!({

@@ -39,10 +39,13 @@ impl Default for PiGains {
 }
 
 impl PiGains {
-    /// All gains finite, proportional > 0, integral ≥ 0.
+    /// Proportional gains in `(0, 10⁶]`, integral gains in `[0, 10⁶]` (bounded so that
+    /// `k·e` stays finite for any accepted error and the sum in the law cannot become ∞ − ∞).
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::require_positive("inner_loop.pi.kp_u", self.kp_u)?;
         ConfigError::require_positive("inner_loop.pi.kp_r", self.kp_r)?;
+        ConfigError::require_in_range("inner_loop.pi.kp_u", self.kp_u, 0.0, 1e6)?;
+        ConfigError::require_in_range("inner_loop.pi.kp_r", self.kp_r, 0.0, 1e6)?;
         ConfigError::require_in_range("inner_loop.pi.ki_u", self.ki_u, 0.0, 1e6)?;
         ConfigError::require_in_range("inner_loop.pi.ki_r", self.ki_r, 0.0, 1e6)
     }

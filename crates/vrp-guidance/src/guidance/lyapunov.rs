@@ -30,10 +30,14 @@ impl Default for LyapunovGains {
 }
 
 impl LyapunovGains {
-    /// Both gains finite and > 0.
+    /// Both gains in `(0, 10⁶]` 1/s (the upper bound keeps `k·x_e` finite for any accepted error).
     pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
-        ConfigError::require_positive(&format!("{section}.k1"), self.k1)?;
-        ConfigError::require_positive(&format!("{section}.k2"), self.k2)
+        for (name, k) in [("k1", self.k1), ("k2", self.k2)] {
+            let field = format!("{section}.{name}");
+            ConfigError::require_positive(&field, k)?;
+            ConfigError::require_in_range(&field, k, 0.0, 1e6)?;
+        }
+        Ok(())
     }
 
     /// Eq. (43) clipped into `bx`, for errors `(x_e, y_e, ψ_e)`, `U_d`, `E_x`: `(u_h, r_h)`.

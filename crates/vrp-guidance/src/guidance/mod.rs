@@ -38,8 +38,19 @@ impl Default for InputBox {
 }
 
 impl InputBox {
-    /// Both intervals finite and non-empty.
+    /// Largest surge-speed reference magnitude accepted (m/s).
+    pub const MAX_SPEED: f64 = 20.0;
+    /// Largest yaw-rate reference magnitude accepted (rad/s).
+    pub const MAX_YAW_RATE: f64 = 10.0;
+
+    /// Every bound finite, within `±MAX_SPEED` / `±MAX_YAW_RATE`, and both intervals non-empty
+    /// (`u_min < u_max`, `r_min < r_max`).
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let (su, sr) = (Self::MAX_SPEED, Self::MAX_YAW_RATE);
+        ConfigError::require_in_range("input_box.u_min", self.u_min, -su, su)?;
+        ConfigError::require_in_range("input_box.u_max", self.u_max, -su, su)?;
+        ConfigError::require_in_range("input_box.r_min", self.r_min, -sr, sr)?;
+        ConfigError::require_in_range("input_box.r_max", self.r_max, -sr, sr)?;
         ConfigError::require_interval("input_box.u_min..u_max", self.u_min, self.u_max)?;
         ConfigError::require_interval("input_box.r_min..r_max", self.r_min, self.r_max)
     }
@@ -154,7 +165,8 @@ pub trait Guidance: Send {
     fn reset(&mut self);
     /// One guidance step.
     fn step(&mut self, ctx: &GuidanceContext<'_>) -> GuidanceCommand;
-    /// Diagnostics of the last step.
+    /// Diagnostics of the last step. Every number must be finite (use `None` for "not produced"): the
+    /// simulator stops with `SimError::NonFinite` rather than record a NaN.
     fn report(&self) -> GuidanceReport {
         GuidanceReport::default()
     }
