@@ -11,7 +11,13 @@ use vrp_guidance::scenario::Scenario;
 /// `ORIGIN: FIELD = VALUE is out of range: ALLOWED` (or `ORIGIN: FIELD: PROBLEM`) for validation errors.
 pub fn parse_scenario(text: &str, origin: &str) -> Result<Scenario> {
     let scn: Scenario = toml::from_str(text).map_err(|e| {
-        let msg = one_line(e.message());
+        let msg = match one_line(e.message()) {
+            // Some syntax errors carry no text at all (e.g. `key =` at the end of the file).
+            m if m.is_empty() => {
+                "invalid TOML (a value, key or bracket is missing here)".to_string()
+            }
+            m => m,
+        };
         match e.span() {
             Some(span) => {
                 // Byte offsets: count newlines on bytes, never slice the str (a span may fall inside
@@ -29,7 +35,8 @@ pub fn parse_scenario(text: &str, origin: &str) -> Result<Scenario> {
                     + 1;
                 anyhow::anyhow!("{origin}: line {line}, column {column}: {msg}")
             }
-            None => anyhow::anyhow!("{origin}: {msg}"),
+            // Without a span toml's Display is the message plus "in `KEY.PATH`": one line once folded.
+            None => anyhow::anyhow!("{origin}: {}", one_line(&e.to_string())),
         }
     })?;
     scn.validate()
@@ -37,9 +44,23 @@ pub fn parse_scenario(text: &str, origin: &str) -> Result<Scenario> {
     Ok(scn)
 }
 
-/// Fold a message onto one line (newlines and runs of whitespace become single spaces).
+/// Fold a message onto one line: newlines and runs of whitespace become single spaces, and other
+/// control characters (which a file or flag may smuggle into an echoed value) are escaped.
 pub fn one_line(msg: &str) -> String {
-    msg.split_whitespace().collect::<Vec<_>>().join(" ")
+    msg.split_whitespace()
+        .map(|w| {
+            w.chars()
+                .map(|c| {
+                    if c.is_control() {
+                        c.escape_default().to_string()
+                    } else {
+                        c.to_string()
+                    }
+                })
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// A preset by name, or a TOML file by path.
