@@ -78,14 +78,26 @@ fn main() {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => match e.kind() {
-            clap::error::ErrorKind::DisplayHelp
-            | clap::error::ErrorKind::DisplayVersion
-            | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                e.exit()
+            }
+            clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                eprintln!(
+                    "error: a subcommand is required: run, presets, check-config or show (see 'vrpg --help')"
+                );
+                std::process::exit(2);
+            }
             _ => {
+                // clap's message spans lines (the argument names follow on the next line) and ends
+                // with usage text; keep the message, folded onto one line.
                 let text = e.to_string();
-                let first = text.lines().next().unwrap_or("invalid arguments");
-                let first = first.strip_prefix("error: ").unwrap_or(first);
-                eprintln!("error: {} (see 'vrpg --help')", one_line(first));
+                let msg = text.split("Usage:").next().unwrap_or_default();
+                let msg = one_line(
+                    msg.replace("For more information, try '--help'.", "")
+                        .as_str(),
+                );
+                let msg = msg.strip_prefix("error: ").unwrap_or(&msg);
+                eprintln!("error: {msg} (see 'vrpg --help')");
                 std::process::exit(2);
             }
         },
@@ -206,6 +218,9 @@ fn apply_overrides(mut s: Scenario, a: &RunArgs) -> Result<Scenario> {
 }
 
 fn run(args: RunArgs) -> Result<()> {
+    if args.out.as_os_str().is_empty() {
+        bail!("--out must name a folder (it is empty)");
+    }
     let scn = apply_overrides(load_scenario(&args.scenario)?, &args)?;
     let dir = args.out.join(&scn.name);
     if dir.exists() && !args.force {
