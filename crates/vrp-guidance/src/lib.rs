@@ -9,15 +9,15 @@
 //! scenario-file fields ending in `_deg`). The crate is I/O-free: no files, plots or terminal.
 //!
 //! Module map (dependencies point down the list):
-//! - [`math`]: angle wrap, rotation, RK4, saturation, seeded RNG
-//! - [`model`]: plant (truth) and nominal (controller) models, vehicle presets
-//! - [`env`]: currents
-//! - [`path`]: reference paths
-//! - [`vrp`]: VRP errors and their derivatives
-//! - [`observer`], [`guidance`], [`control`]: the three controller parts
-//! - [`sim`]: the closed-loop engine and recorders
-//! - [`fault`]: fault-injection wrappers for reliability tests
-//! - [`scenario`]: serialisable run descriptions, presets, builders
+//! - [`math`] — angle wrap, rotation, RK4, saturation, seeded RNG
+//! - [`model`] — plant (truth) and nominal (controller) models, vehicle presets
+//! - [`env`] — currents
+//! - [`path`] — reference paths
+//! - [`vrp`] — VRP errors and their derivatives
+//! - [`observer`], [`guidance`], [`control`] — the three controller parts
+//! - [`sim`] — the closed-loop engine and recorders
+//! - [`fault`] — fault-injection wrappers for reliability tests
+//! - [`scenario`] — serialisable run descriptions, presets, builders
 
 #![deny(missing_docs)]
 #![warn(clippy::all)]

@@ -276,7 +276,8 @@ impl WaypointSpline {
                     }
                 }
             }
-            if !(min > 1e-3 * chord) {
+            // NaN-safe: a NaN minimum fails too.
+            if min.is_nan() || min <= 1e-3 * chord {
                 return Err(ConfigError::Invalid {
                     field: format!("path.waypoints[{}]", i + 1),
                     message: format!(

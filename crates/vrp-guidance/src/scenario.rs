@@ -284,10 +284,11 @@ impl PathConfig {
 }
 
 /// The current (Fossen convention: direction the water flows toward, from North).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum CurrentConfig {
     /// No current.
+    #[default]
     None,
     /// Constant.
     Constant {
@@ -354,12 +355,6 @@ fn default_sigma_speed() -> f64 {
 }
 fn default_sigma_dir() -> f64 {
     1.0
-}
-
-impl Default for CurrentConfig {
-    fn default() -> Self {
-        CurrentConfig::None
-    }
 }
 
 impl CurrentConfig {
