@@ -9,7 +9,9 @@
 //! 4. integrate the plant and the path parameter ζ (Eq. 8) together by RK4 over `plant_dt`, the
 //!    current evaluated at each stage time; advance a stochastic current; wrap ψ and keep ζ reduced
 //!    modulo a closed path's period so long runs lose no precision;
-//! 5. stop with [`SimError::NonFinite`] if any state is not finite.
+//! 5. stop with [`SimError::NonFinite`] if any state or recorded signal is not finite (naming the
+//!    signal and the step), and with [`SimError::Diverged`] if a plant velocity exceeds
+//!    [`DIVERGENCE_LIMIT`].
 //!
 //! A run is a pure function of its inputs (and the current's seed): deterministic.
 
@@ -240,9 +242,32 @@ pub struct RunSummary {
     pub inner_steps: u64,
 }
 
+/// A plant speed (m/s) or yaw rate (rad/s) beyond this magnitude means the integration diverged (no
+/// marine vehicle moves at 1 km/s); the run stops with [`SimError::Diverged`] while the numbers are
+/// still finite, rather than a step later with an overflow somewhere downstream.
+pub const DIVERGENCE_LIMIT: f64 = 1e3;
+
 /// Failures during a run.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
+    /// The plant state grew beyond [`DIVERGENCE_LIMIT`]: almost always an integration step
+    /// (`rates.plant_dt`) too coarse for the vehicle's fastest (e.g. quadratic-damping) dynamics.
+    #[error(
+        "plant state diverged: {signal} = {value:.3e} is beyond +-{limit} at step {step} (t = {t:.3} s); \
+         rates.plant_dt is probably too coarse for this vehicle"
+    )]
+    Diverged {
+        /// Which state component.
+        signal: &'static str,
+        /// Its value.
+        value: f64,
+        /// The limit.
+        limit: f64,
+        /// Plant step index (the state after this many steps).
+        step: u64,
+        /// Time (s).
+        t: f64,
+    },
     /// A signal became NaN or infinite.
     #[error("non-finite value in {signal} at step {step} (t = {t:.3} s)")]
     NonFinite {
@@ -595,6 +620,17 @@ impl Simulation {
                 step: self.step,
                 t: self.time(),
             });
+        }
+        for (signal, v) in [("u_r", x.nu_r[0]), ("v_r", x.nu_r[1]), ("r", x.nu_r[2])] {
+            if v.abs() > DIVERGENCE_LIMIT {
+                return Err(SimError::Diverged {
+                    signal,
+                    value: v,
+                    limit: DIVERGENCE_LIMIT,
+                    step: self.step,
+                    t: self.time(),
+                });
+            }
         }
         if !self.zeta.is_finite() {
             return Err(SimError::NonFinite {

@@ -284,3 +284,32 @@ fn nan_inside_the_integrated_state_is_caught_at_its_step() {
     assert!(samples.iter().all(|s| s.first_non_finite().is_none()));
     eprintln!("dead-end path: {signal} at step {step} (t = {t} s)");
 }
+
+/// Parameters that each pass validation but together make RK4 unstable: a vehicle with a tenth of
+/// Blucy's/Otter's inertia, integrated at 0.5–1 s steps. Quadratic damping then has `h·λ` well beyond
+/// RK4's stability limit (≈ 2.8): the state explodes within a few steps. The run must stop with a
+/// clear error at the step — `Diverged` while the numbers are finite — never a NaN in a sample.
+#[test]
+fn absurd_but_valid_integration_step_is_caught_as_divergence() {
+    for vehicle in ["blucy", "otter"] {
+        for dt in [0.5, 1.0] {
+            let mut s = Scenario::preset("paper-constant-current").unwrap();
+            s.vehicle.preset = vehicle.into();
+            s.vehicle.mass_perturbation = -0.9;
+            s.rates.plant_dt = dt;
+            s.rates.inner_dt = dt;
+            s.rates.guidance_dt = dt;
+            s.duration = 2000.0;
+            let (samples, r) = run(s.build().unwrap(), s.duration);
+            assert!(samples.iter().all(|x| x.first_non_finite().is_none()));
+            match r {
+                Err(e @ SimError::Diverged { step, .. }) => {
+                    assert!(step < 100, "{vehicle} {dt}: {e}");
+                    assert!(e.to_string().contains("rates.plant_dt"), "{e}");
+                    eprintln!("{vehicle}, plant_dt {dt}: {e}");
+                }
+                other => panic!("{vehicle} {dt}: expected Diverged, got {other:?}"),
+            }
+        }
+    }
+}

@@ -14,7 +14,7 @@
 //! in the file, and a scenario that validates must build and run its first steps without a non-finite
 //! signal (otherwise validation has a gap). Any panic fails the test (proptest reports the input).
 //!
-//! Case counts: `VRPG_FUZZ_CASES` per generator (default 6 000 each, plus 45 hand-written cases: ≈ 10 s in the test profile;
+//! Case counts: `VRPG_FUZZ_CASES` per generator (default 6 000 each, plus 46 hand-written cases: ≈ 10 s in the test profile;
 //! `VRPG_FUZZ_CASES=50000 cargo test -p vrpg --test fuzz_config -- --nocapture` for a long run);
 //! `VRPG_FUZZ_SEED` (a number) varies the otherwise fixed random stream.
 
@@ -479,6 +479,8 @@ struct Tally {
     ok: u64,
     toml_error: u64,
     field_error: u64,
+    /// Validated scenarios whose first steps diverged (`SimError::Diverged`), among `ok`.
+    diverged: u64,
     by_field: BTreeMap<String, u64>,
 }
 
@@ -562,9 +564,14 @@ fn check(text: &str, tally: &RefCell<Tally>) -> Result<(), TestCaseError> {
             for _ in 0..RUN_STEPS {
                 match sim.step(&mut rec) {
                     Ok(()) => {}
-                    Err(e @ SimError::NonFinite { .. }) => {
+                    // A valid but too coarse plant_dt for a light vehicle: reported clearly, accepted.
+                    Err(SimError::Diverged { .. }) => {
+                        tally.borrow_mut().diverged += 1;
+                        break;
+                    }
+                    Err(e) => {
                         return Err(TestCaseError::fail(format!(
-                            "validated scenario went non-finite ({e}):\n{text}"
+                            "validated scenario failed ({e}):\n{text}"
                         )))
                     }
                 }
@@ -587,10 +594,11 @@ fn run_fuzz(label: &str, strategy: impl Strategy<Value = String>) {
     let result = runner().run(&strategy, |text| check(&text, &tally));
     let t = tally.into_inner();
     eprintln!(
-        "{label}: {} cases in {:.1} s: {} ok, {} toml errors, {} field errors; fields: {:?}",
+        "{label}: {} cases in {:.1} s: {} ok ({} of them diverged), {} toml errors, {} field errors; fields: {:?}",
         t.ok + t.toml_error + t.field_error,
         t0.elapsed().as_secs_f64(),
         t.ok,
+        t.diverged,
         t.toml_error,
         t.field_error,
         t.by_field
@@ -648,6 +656,7 @@ fn hand_written_nasty_inputs() {
         "[rates]\nplant_dt = 0.01\ninner_dt = 0.03\nguidance_dt = 0.1".into(),
         "[rates]\nplant_dt = 1e-5\ninner_dt = 1e-5\nguidance_dt = 1e-5".into(),
         "[rates]\nrecord_every = 0".into(),
+        "[vehicle]\npreset = \"otter\"\nmass_perturbation = -0.9\n[rates]\nplant_dt = 1.0\ninner_dt = 1.0\nguidance_dt = 1.0".into(),
         "[rates]\nrecord_every = -1".into(),
         "[rates]\nrecord_every = 4294967296".into(),
         "seed = -1".into(),
