@@ -549,16 +549,22 @@ pub const INNER_LOOPS: &[(&str, &str)] = &[(
 pub const OBSERVERS: &[(&str, &str)] = &[("none", "no observer: beta_hat = 0")];
 
 /// Longest run name accepted (characters).
-pub const MAX_NAME_LEN: usize = 64;
+pub const MAX_NAME_LEN: usize = 200;
 
-/// A run name becomes a folder under the chosen output directory, so it must be one plain path
-/// component: 1–64 characters from `A–Z a–z 0–9 _ - .`, not starting with `.` (which would also
-/// collide with the hidden `.NAME.partial` work folder). This keeps every output under `--out`.
+/// A run name is used to name output folders (`vrpg run` writes `OUT/NAME/`; a study may nest
+/// `group/id` names), so it must be a *relative path that stays inside* the output folder: 1–200
+/// characters, no control characters or backslashes, not starting with `/`, and `/`-separated
+/// components that are non-empty and do not start with `.` (so no `.`/`..`, and no clash with the
+/// hidden `.NAME.partial` work folders).
 pub fn validate_name(name: &str) -> Result<(), ConfigError> {
     let bad = |why: &str| {
         ConfigError::Invalid {
         field: "name".into(),
-        message: format!("{name:?} {why}; allowed: 1-{MAX_NAME_LEN} characters from A-Z a-z 0-9 _ - . not starting with '.'"),
+        message: format!(
+            "{name:?} {why}; a name is a relative path inside the output folder: 1-{MAX_NAME_LEN} \
+             characters, '/'-separated parts that are non-empty and do not start with '.', no control \
+             characters or backslashes"
+        ),
     }
     };
     if name.is_empty() {
@@ -567,14 +573,17 @@ pub fn validate_name(name: &str) -> Result<(), ConfigError> {
     if name.chars().count() > MAX_NAME_LEN {
         return Err(bad("is too long"));
     }
-    if name.starts_with('.') {
-        return Err(bad("starts with '.'"));
-    }
-    if let Some(c) = name
-        .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
-    {
+    if let Some(c) = name.chars().find(|c| c.is_control() || *c == '\\') {
         return Err(bad(&format!("contains {c:?}")));
+    }
+    if name.starts_with('/') {
+        return Err(bad("is an absolute path"));
+    }
+    if name
+        .split('/')
+        .any(|part| part.is_empty() || part.starts_with('.'))
+    {
+        return Err(bad("has an empty part or a part starting with '.'"));
     }
     Ok(())
 }

@@ -222,6 +222,14 @@ fn run(args: RunArgs) -> Result<()> {
         bail!("--out must name a folder (it is empty)");
     }
     let scn = apply_overrides(load_scenario(&args.scenario)?, &args)?;
+    // `run` writes one folder per run: the name (a valid relative path, see validate_name) must be
+    // a single component here, so OUT/NAME and OUT/.NAME.partial are siblings inside OUT.
+    if scn.name.contains('/') {
+        bail!(
+            "name: {:?} contains '/'; vrpg run uses the name as one folder name inside --out",
+            scn.name
+        );
+    }
     let dir = args.out.join(&scn.name);
     if dir.exists() && !args.force {
         bail!(

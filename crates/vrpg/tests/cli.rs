@@ -99,6 +99,7 @@ fn assert_complete_run(dir: &Path) {
 const SCENARIO_OK: &str = "name = \"from-file\"\nduration = 3.0\n[current]\ntype = \"gauss-markov\"\nspeed = 0.3\ndirection_deg = 20.0\nsigma_speed = 0.02\n";
 const SCENARIO_BAD: &str = "name = \"bad\"\nduration = -3\n";
 const SCENARIO_ESCAPE: &str = "name = \"../escaped\"\nduration = 3.0\n";
+const SCENARIO_NESTED: &str = "name = \"group/id\"\nduration = 3.0\n";
 
 fn arg_strategy() -> impl Strategy<Value = Vec<String>> {
     let names = |l: &'static [(&'static str, &'static str)]| {
@@ -114,6 +115,7 @@ fn arg_strategy() -> impl Strategy<Value = Vec<String>> {
                 "ok.toml",
                 "bad.toml",
                 "escape.toml",
+                "nested.toml",
                 "binary.toml",
                 "missing.toml",
                 "sub",
@@ -248,6 +250,7 @@ fn flag_combinations_never_panic_and_fail_in_one_line() {
     std::fs::write(cwd.join("ok.toml"), SCENARIO_OK).unwrap();
     std::fs::write(cwd.join("bad.toml"), SCENARIO_BAD).unwrap();
     std::fs::write(cwd.join("escape.toml"), SCENARIO_ESCAPE).unwrap();
+    std::fs::write(cwd.join("nested.toml"), SCENARIO_NESTED).unwrap();
     std::fs::write(cwd.join("binary.toml"), [0xff, 0xfe, 0x00, b'=', 0x80]).unwrap();
     std::fs::create_dir_all(cwd.join("sub")).unwrap();
     let before: Vec<PathBuf> = files(&cwd);
