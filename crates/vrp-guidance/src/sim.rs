@@ -273,7 +273,8 @@ pub enum SimError {
     NonFinite {
         /// Which signal.
         signal: &'static str,
-        /// Plant step index.
+        /// Plant step index: the step being computed for a controller output or a recorded
+        /// sample, the number of steps taken for the integrated state (ψ, ν_r, ζ).
         step: u64,
         /// Time (s).
         t: f64,
