@@ -24,7 +24,9 @@ fn combinations() -> Vec<Scenario> {
                 s.guidance.law = g.to_string();
                 s.inner_loop.kind = i.to_string();
                 s.observer.kind = o.to_string();
-                s.duration = 30.0;
+                // Long enough to pass every injection point below (at most 3.7 s), short enough that
+                // optimisation-based laws keep this test fast.
+                s.duration = 5.0;
                 v.push(s);
             }
         }
