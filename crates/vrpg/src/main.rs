@@ -266,7 +266,8 @@ fn run(args: RunArgs) -> Result<()> {
         std::fs::remove_dir_all(&tmp)?;
     }
     std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    let file = std::fs::File::create(tmp.join("timeseries.csv"))?;
+    let file = std::fs::File::create(tmp.join("timeseries.csv"))
+        .with_context(|| format!("cannot create {}", tmp.join("timeseries.csv").display()))?;
     let mut rec = CsvRecorder::new(std::io::BufWriter::new(file))?;
     let summary = sim.run_for(scn.duration, &mut rec).map_err(|e| {
         anyhow::anyhow!(
@@ -276,7 +277,9 @@ fn run(args: RunArgs) -> Result<()> {
             tmp.display()
         )
     })?;
-    let (_, rows) = rec.finish()?;
+    let (_, rows) = rec
+        .finish()
+        .with_context(|| format!("writing {}", tmp.join("timeseries.csv").display()))?;
     let last = sim.last_sample().copied();
     let json = serde_json::json!({
         "scenario": scn.name,
@@ -294,9 +297,11 @@ fn run(args: RunArgs) -> Result<()> {
         serde_json::to_string_pretty(&json)? + "\n",
     )?;
     if dir.exists() {
-        std::fs::remove_dir_all(&dir)?;
+        std::fs::remove_dir_all(&dir)
+            .with_context(|| format!("cannot replace {}", dir.display()))?;
     }
-    std::fs::rename(&tmp, &dir)?;
+    std::fs::rename(&tmp, &dir)
+        .with_context(|| format!("cannot move {} to {}", tmp.display(), dir.display()))?;
     eprintln!("wrote {}", dir.display());
     Ok(())
 }
