@@ -685,7 +685,8 @@ fn hand_written_nasty_inputs() {
     ];
     let tally = RefCell::new(Tally::default());
     for c in &cases {
-        check(c, &tally).unwrap_or_else(|e| panic!("case {:?}: {e}", c.chars().take(120).collect::<String>()));
+        check(c, &tally)
+            .unwrap_or_else(|e| panic!("case {:?}: {e}", c.chars().take(120).collect::<String>()));
     }
     let t = tally.into_inner();
     eprintln!("hand-written: {} cases: {t:?}", cases.len());
