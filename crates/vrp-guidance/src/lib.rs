@@ -17,6 +17,7 @@
 //! - [`observer`], [`guidance`], [`control`] — the three controller parts
 //! - [`solver`] — the LNMPC optimal control problem and its PANOC solver
 //! - [`sim`] — the closed-loop engine and recorders
+//! - [`fault`] — fault-injection wrappers for reliability tests
 //! - [`metrics`] — performance indices of a run (IAE, ISE, ITAE, RMS, effort, saturation, solve times)
 //! - [`scenario`] — serialisable run descriptions, presets, builders
 
@@ -26,6 +27,7 @@
 pub mod control;
 pub mod env;
 pub mod error;
+pub mod fault;
 pub mod guidance;
 pub mod math;
 pub mod metrics;

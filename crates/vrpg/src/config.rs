@@ -5,21 +5,62 @@ use std::path::Path;
 use vrp_guidance::scenario::Scenario;
 
 /// Parse a scenario from TOML text and validate it. `origin` names the source in errors.
+///
+/// Every error is one line: `ORIGIN: line L, column C: MESSAGE` for TOML syntax/type errors (toml's
+/// own messages are multi-line with a source excerpt; only the message is kept, newlines folded), and
+/// `ORIGIN: FIELD = VALUE is out of range: ALLOWED` (or `ORIGIN: FIELD: PROBLEM`) for validation errors.
 pub fn parse_scenario(text: &str, origin: &str) -> Result<Scenario> {
     let scn: Scenario = toml::from_str(text).map_err(|e| {
-        // toml's messages are multi-line with a source excerpt; keep the first line and the location.
-        let msg = e.message().trim().to_string();
+        let msg = match one_line(e.message()) {
+            // Some syntax errors carry no text at all (e.g. `key =` at the end of the file).
+            m if m.is_empty() => {
+                "invalid TOML (a value, key or bracket is missing here)".to_string()
+            }
+            m => m,
+        };
         match e.span() {
             Some(span) => {
-                let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-                anyhow::anyhow!("{origin}: line {line}: {msg}")
+                // Byte offsets: count newlines on bytes, never slice the str (a span may fall inside
+                // a multi-byte character).
+                let start = span.start.min(text.len());
+                let before = &text.as_bytes()[..start];
+                let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+                let col_start = before
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |i| i + 1);
+                let column = String::from_utf8_lossy(&before[col_start..])
+                    .chars()
+                    .count()
+                    + 1;
+                anyhow::anyhow!("{origin}: line {line}, column {column}: {msg}")
             }
-            None => anyhow::anyhow!("{origin}: {msg}"),
+            // Without a span toml's Display is the message plus "in `KEY.PATH`": one line once folded.
+            None => anyhow::anyhow!("{origin}: {}", one_line(&e.to_string())),
         }
     })?;
     scn.validate()
-        .map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("{origin}: {}", one_line(&e.to_string())))?;
     Ok(scn)
+}
+
+/// Fold a message onto one line: newlines and runs of whitespace become single spaces, and other
+/// control characters (which a file or flag may smuggle into an echoed value) are escaped.
+pub fn one_line(msg: &str) -> String {
+    msg.split_whitespace()
+        .map(|w| {
+            w.chars()
+                .map(|c| {
+                    if c.is_control() {
+                        c.escape_default().to_string()
+                    } else {
+                        c.to_string()
+                    }
+                })
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// A preset by name, or a TOML file by path.
