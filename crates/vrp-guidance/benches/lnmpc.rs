@@ -54,7 +54,7 @@ fn record() -> Trajectory {
 fn settings(mode: SolverMode) -> LnmpcSettings {
     LnmpcSettings {
         mode,
-        time_budget_us: 1e12,
+        time_budget_us: None,
         ..LnmpcSettings::default()
     }
 }

@@ -801,9 +801,24 @@ impl Scenario {
             });
         }
         self.input_box.validate()?;
+        // Every component's section is checked, not only the selected one: a NaN or an out-of-range
+        // value in a section that is not used now would surface the day a user switches to it.
         self.build_guidance()?;
         self.build_inner_loop()?;
         self.build_observer()?;
+        let mut other = self.clone();
+        for (name, _) in GUIDANCE_LAWS {
+            other.guidance.law = (*name).into();
+            other.build_guidance()?;
+        }
+        for (name, _) in INNER_LOOPS {
+            other.inner_loop.kind = (*name).into();
+            other.build_inner_loop()?;
+        }
+        for (name, _) in OBSERVERS {
+            other.observer.kind = (*name).into();
+            other.build_observer()?;
+        }
         Ok(())
     }
 

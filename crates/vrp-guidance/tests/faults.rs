@@ -117,9 +117,19 @@ fn injected_non_finite_outputs_stop_the_run_at_the_step_naming_the_signal() {
                         "{what}: a non-finite sample reached the recorder"
                     );
                     // Transparent before the fault: identical samples up to the failing step.
+                    // (Wall-clock solve times are the one field that differs between two runs.)
                     let n = samples.len();
+                    let clock_free = |v: &[Sample]| {
+                        v.iter()
+                            .map(|s| {
+                                let mut s = *s;
+                                s.guidance.solve_time_us = None;
+                                s
+                            })
+                            .collect::<Vec<_>>()
+                    };
                     assert!(
-                        n > 0 && reference.0[..n] == samples[..],
+                        n > 0 && clock_free(&reference.0[..n]) == clock_free(&samples),
                         "{what}: wrapper changed the run"
                     );
                     checked += 1;

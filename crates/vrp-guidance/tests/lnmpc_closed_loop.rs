@@ -11,7 +11,7 @@ fn run(fault: FaultInjection, every: u32, seconds: f64) -> vrp_guidance::sim::Ru
     scn.guidance.lnmpc.fault = fault;
     scn.guidance.lnmpc.fault_every = every;
     // A loaded CI machine must not turn into time-outs here: the budget is tested by injection.
-    scn.guidance.lnmpc.time_budget_us = 1e12;
+    scn.guidance.lnmpc.time_budget_us = None;
     let mut sim = scn.build().unwrap();
     sim.run_for(seconds, &mut NullRecorder).unwrap()
 }

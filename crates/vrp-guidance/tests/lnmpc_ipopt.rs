@@ -76,7 +76,7 @@ fn converged_mode_matches_ipopt_on_every_case() {
             clf_soft_weight: f(&base["clf_soft_weight"]),
             tolerance: 1e-9,
             max_iterations: 20_000,
-            time_budget_us: 1e12,
+            time_budget_us: None,
             ..Default::default()
         };
         let psid = vec![f(&case["psid_dot"]); n];

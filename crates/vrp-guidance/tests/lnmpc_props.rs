@@ -32,7 +32,7 @@ proptest! {
             clf: ClfMode::First,
             mode: if rti { SolverMode::Rti } else { SolverMode::Converged },
             max_iterations: 200,
-            time_budget_us: 1e12,
+            time_budget_us: None,
             ..Default::default()
         };
         let psid_v = vec![psid; n];

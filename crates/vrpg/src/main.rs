@@ -341,7 +341,12 @@ fn run(args: RunArgs) -> Result<()> {
     std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     let file = std::fs::File::create(tmp.join("timeseries.csv"))
         .with_context(|| format!("cannot create {}", tmp.join("timeseries.csv").display()))?;
-    let mut rec = CsvRecorder::new(std::io::BufWriter::new(file))?;
+    let timing = std::fs::File::create(tmp.join("solver_timing.csv"))
+        .with_context(|| format!("cannot create {}", tmp.join("solver_timing.csv").display()))?;
+    let mut rec = CsvRecorder::with_timing(
+        std::io::BufWriter::new(file),
+        std::io::BufWriter::new(timing),
+    )?;
     let summary = sim.run_for(scn.duration, &mut rec).map_err(|e| {
         anyhow::anyhow!(
             "run '{}' failed: {e}; results not written to {} (partial output left in {})",

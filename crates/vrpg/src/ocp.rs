@@ -132,7 +132,7 @@ pub fn solve_all(input: &OcpInput) -> Result<Vec<OcpSolution>> {
         tolerance: s.tolerance.unwrap_or(d.tolerance),
         max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
         rti_iterations: s.rti_iterations.unwrap_or(d.rti_iterations),
-        time_budget_us: s.time_budget_us.unwrap_or(1e9),
+        time_budget_us: s.time_budget_us,
         lbfgs_memory: s.lbfgs_memory.unwrap_or(d.lbfgs_memory),
         ..d
     };

@@ -31,7 +31,6 @@ pub const CSV_COLUMNS: &[&str] = &[
     "sat_n",
     "current_speed",
     "current_dir",
-    "solve_time_us",
     "iterations",
     "status",
     "cost",
@@ -82,7 +81,6 @@ pub fn csv_row(s: &Sample) -> String {
         (s.saturated.1 as u8).to_string(),
         s.current.speed.to_string(),
         s.current.direction.to_string(),
-        opt(g.solve_time_us),
         opt(g.iterations),
         opt(g.status),
         opt(g.cost),
@@ -100,9 +98,16 @@ pub fn csv_row(s: &Sample) -> String {
     cols.join(",")
 }
 
+/// Header of the optional solver-timing CSV (`t`, wall-clock solve time in µs).
+pub const TIMING_COLUMNS: &[&str] = &["t", "solve_time_us"];
+
 /// Streams samples to a CSV writer. I/O errors are kept and reported by [`CsvRecorder::finish`].
+///
+/// Wall-clock solve times are not in the time series (they differ from run to run, and a seed must
+/// give byte-identical files); [`CsvRecorder::with_timing`] sends them to a second writer.
 pub struct CsvRecorder<W: Write> {
     out: W,
+    timing: Option<W>,
     error: Option<std::io::Error>,
     rows: u64,
 }
@@ -113,9 +118,19 @@ impl<W: Write> CsvRecorder<W> {
         writeln!(out, "{}", CSV_COLUMNS.join(","))?;
         Ok(Self {
             out,
+            timing: None,
             error: None,
             rows: 0,
         })
+    }
+
+    /// Like [`CsvRecorder::new`], and also write `t, solve_time_us` rows to `timing` for every sample
+    /// whose guidance law reports a solve time.
+    pub fn with_timing(out: W, mut timing: W) -> std::io::Result<Self> {
+        writeln!(timing, "{}", TIMING_COLUMNS.join(","))?;
+        let mut rec = Self::new(out)?;
+        rec.timing = Some(timing);
+        Ok(rec)
     }
 
     /// Flush and return the writer and the row count, or the first I/O error.
@@ -124,6 +139,9 @@ impl<W: Write> CsvRecorder<W> {
             return Err(e);
         }
         self.out.flush()?;
+        if let Some(t) = self.timing.as_mut() {
+            t.flush()?;
+        }
         Ok((self.out, self.rows))
     }
 }
@@ -133,8 +151,13 @@ impl<W: Write> Recorder for CsvRecorder<W> {
         if self.error.is_none() {
             if let Err(e) = writeln!(self.out, "{}", csv_row(s)) {
                 self.error = Some(e);
-            } else {
-                self.rows += 1;
+                return;
+            }
+            self.rows += 1;
+            if let (Some(t), Some(us)) = (self.timing.as_mut(), s.guidance.solve_time_us) {
+                if let Err(e) = writeln!(t, "{},{us}", s.t) {
+                    self.error = Some(e);
+                }
             }
         }
     }

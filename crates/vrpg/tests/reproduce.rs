@@ -58,7 +58,9 @@ fn without_wall_clock(csv: &[u8]) -> String {
     let text = String::from_utf8(csv.to_vec()).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let k = head.iter().position(|h| *h == "solve_time_us").unwrap();
+    let Some(k) = head.iter().position(|h| *h == "solve_time_us") else {
+        return text;
+    };
     std::iter::once(head.join(","))
         .chain(lines.map(|l| {
             let mut c: Vec<&str> = l.split(',').collect();

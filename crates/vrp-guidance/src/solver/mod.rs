@@ -151,8 +151,15 @@ pub struct LnmpcSettings {
     /// Iterations per step in `rti` mode, in [1, 1000]. Default 3.
     pub rti_iterations: u32,
     /// Wall-time budget per solve (µs), > 0; past it the solve stops with `TimeOut` and the guidance
-    /// law falls back to the auxiliary law. Default 20000 (20 % of δ = 0.1 s).
-    pub time_budget_us: f64,
+    /// law falls back to the auxiliary law. Default none (omit the key): in simulation a wall-clock
+    /// budget makes the trajectory depend on the machine's load, so a seed would no longer fix the
+    /// result; `max_iterations` is the deterministic budget there (500 iterations ≈ 8 ms). On a
+    /// vehicle set it, e.g. 20000 (20 % of δ = 0.1 s).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub time_budget_us: Option<f64>,
     /// Warm start from the shifted previous solution (else cold start from the auxiliary-law
     /// rollout every step). Default true.
     pub warm_start: bool,
@@ -183,7 +190,7 @@ impl Default for LnmpcSettings {
             tolerance: 1e-6,
             max_iterations: 500,
             rti_iterations: 3,
-            time_budget_us: 20_000.0,
+            time_budget_us: None,
             warm_start: true,
             lbfgs_memory: 20,
             lbfgs_warm: false,
@@ -220,7 +227,9 @@ impl LnmpcSettings {
         ConfigError::require_in_range(&f("tolerance"), self.tolerance, 1e-15, 1.0)?;
         ConfigError::require_in_range(&f("max_iterations"), self.max_iterations as f64, 1.0, 1e5)?;
         ConfigError::require_in_range(&f("rti_iterations"), self.rti_iterations as f64, 1.0, 1e3)?;
-        ConfigError::require_in_range(&f("time_budget_us"), self.time_budget_us, 1e-3, 1e12)?;
+        if let Some(b) = self.time_budget_us {
+            ConfigError::require_in_range(&f("time_budget_us"), b, 1e-3, 1e12)?;
+        }
         ConfigError::require_in_range(&f("lbfgs_memory"), self.lbfgs_memory as f64, 1.0, 100.0)?;
         ConfigError::require_in_range(&f("fault_every"), self.fault_every as f64, 1.0, 1e12)?;
         Ok(())

@@ -444,7 +444,7 @@ impl LnmpcSolver {
             SolverMode::Converged => (s.max_iterations, true),
             SolverMode::Rti => (s.rti_iterations, false),
         };
-        let (tol, budget) = (s.tolerance, s.time_budget_us);
+        let (tol, budget) = (s.tolerance, s.time_budget_us.unwrap_or(f64::INFINITY));
         let carry = warm && s.lbfgs_warm && self.lip > 0.0;
         if carry {
             self.shift_memory();
