@@ -158,7 +158,9 @@ impl NasmcSettings {
             ("width_v", self.width_v),
             ("width_r", self.width_r),
         ] {
-            ConfigError::require_positive(&f(n), v)?;
+            // Positive and within [1e-6, 1e6]: a boundary layer, filter constant or width near zero
+            // (or huge) divides by almost nothing (or saturates everything); neither is a design.
+            ConfigError::require_in_range(&f(n), v, 1e-6, 1e6)?;
         }
         for (n, v) in [
             ("gamma_w_u", self.gamma_w_u),

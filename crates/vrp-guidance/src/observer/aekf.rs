@@ -118,9 +118,10 @@ impl AekfSettings {
     /// The core parameters; errors name the field under `observer.aekf`.
     pub fn core_params(&self) -> Result<AdaptiveObserverParams<2>, ConfigError> {
         let f = |n: &str| format!("observer.aekf.{n}");
-        ConfigError::require_positive(&f("sigma[0]"), self.sigma[0])?;
-        ConfigError::require_positive(&f("sigma[1]"), self.sigma[1])?;
-        ConfigError::require_positive(&f("rho_eps"), self.rho_eps)?;
+        // Bounded so that the derived default S_ε(0) = Σ/ρ_ε is finite and positive.
+        ConfigError::require_in_range(&f("sigma[0]"), self.sigma[0], 1e-9, 1e9)?;
+        ConfigError::require_in_range(&f("sigma[1]"), self.sigma[1], 1e-9, 1e9)?;
+        ConfigError::require_in_range(&f("rho_eps"), self.rho_eps, 1e-6, 1e6)?;
         ConfigError::require_in_range(&f("beta0_deg"), self.beta0_deg, -89.0, 89.0)?;
         let s0 = self
             .s_eps0

@@ -66,13 +66,15 @@ pub struct AdaptiveObserverParams<const N: usize> {
 impl<const N: usize> AdaptiveObserverParams<N> {
     /// Check the parameters; errors name the field (relative to the observer's section).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        ConfigError::require_positive("rho_x", self.rho_x)?;
-        ConfigError::require_positive("rho_theta", self.rho_theta)?;
-        ConfigError::require_positive("s_theta0", self.s_theta0)?;
+        // Forgetting rates above 100 1/s are far beyond any observer run at guidance rates; the bound
+        // also keeps the sub-step count of `step` (at least ρ·dt/0.5) finite.
+        ConfigError::require_in_range("rho_x", self.rho_x, 1e-9, 100.0)?;
+        ConfigError::require_in_range("rho_theta", self.rho_theta, 1e-9, 100.0)?;
+        ConfigError::require_in_range("s_theta0", self.s_theta0, 1e-12, 1e9)?;
         check_spd("sigma", &self.sigma)?;
         check_spd("s_x0", &self.s_x0)?;
         for (i, l) in self.lambda0.iter().enumerate() {
-            ConfigError::require_finite(&format!("lambda0[{i}]"), *l)?;
+            ConfigError::require_in_range(&format!("lambda0[{i}]"), *l, -1e6, 1e6)?;
         }
         if !(1..=1000).contains(&self.substeps) {
             return Err(ConfigError::OutOfRange {
@@ -94,7 +96,8 @@ fn check_spd<const N: usize>(field: &str, m: &[[f64; N]; N]) -> Result<(), Confi
         .max(1e-300);
     for i in 0..N {
         for j in 0..N {
-            ConfigError::require_finite(&format!("{field}[{i}][{j}]"), m[i][j])?;
+            // Bounded: products such as S·Λ must stay far from overflow.
+            ConfigError::require_in_range(&format!("{field}[{i}][{j}]"), m[i][j], -1e9, 1e9)?;
             if (m[i][j] - m[j][i]).abs() > 1e-12 * scale {
                 return Err(ConfigError::Invalid {
                     field: field.into(),
@@ -325,7 +328,14 @@ impl<const N: usize> AdaptiveObserver<N> {
         if !(dt > 0.0 && dt.is_finite()) {
             return self.s.theta;
         }
-        let n = self.p.substeps.max(1);
+        // RK4 is stable for ρ·h ≲ 2.8; keep ρ·h ≤ 0.5 whatever `substeps` says, so a stiff setting
+        // costs sub-steps instead of blowing up.
+        let rho = self.p.rho_x.max(self.p.rho_theta);
+        let n = self
+            .p
+            .substeps
+            .max(1)
+            .max((rho * dt / 0.5).ceil().min(1e4) as u32);
         let h = dt / n as f64;
         let mut s = self.s;
         for _ in 0..n {
