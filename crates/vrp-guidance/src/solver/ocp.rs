@@ -278,8 +278,9 @@ impl Objective {
         }
     }
 
+    /// The input reference `v_ref,k` of stage k with `ψ̇_d,k = w`: 0 (`paper`) or `[U_d, w]` (`deviation`).
     #[inline]
-    fn vref(&self, w: f64, p: &OcpParams) -> [f64; 2] {
+    pub fn vref(&self, w: f64, p: &OcpParams) -> [f64; 2] {
         match self.form {
             CostForm::Paper => [0.0, 0.0],
             CostForm::Deviation => [p.ud, w],

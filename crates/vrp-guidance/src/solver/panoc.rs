@@ -17,6 +17,10 @@ use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, Solver
 use crate::ConfigError;
 use std::time::Instant;
 
+/// Gauss–Newton directions cut back by the line search this many times in one solve switch the
+/// solve over to L-BFGS (see [`LnmpcSolver::solve`]).
+const GN_REJECTS: u32 = 5;
+
 /// Where a solve starts.
 #[derive(Debug, Clone, Copy)]
 pub enum InitialGuess<'a> {
@@ -72,9 +76,15 @@ pub struct LnmpcSolver {
     alpha: Vec<f64>,
     mem_len: usize,
     mem_head: usize,
-    // Rollout scratch.
+    // Rollout scratch: `states`/`sens` at the current iterate `u` (the Gauss–Newton linearisation),
+    // `states_bar` for the cost-only rollouts at `ubar`.
     states: Vec<[f64; 3]>,
+    states_bar: Vec<[f64; 3]>,
     sens: Vec<[f64; 15]>,
+    // Gauss–Newton direction: free-input basis per stage and the Riccati feedback `w = K δχ + k`.
+    gn_basis: Vec<FreeBasis>,
+    gn_gain: Vec<[[f64; 3]; 2]>,
+    gn_ff: Vec<[f64; 2]>,
     // The solution.
     sol: Vec<[f64; 2]>,
     sol_states: Vec<[f64; 3]>,
@@ -110,7 +120,11 @@ impl LnmpcSolver {
             mem_len: 0,
             mem_head: 0,
             states: vec![[0.0; 3]; n + 1],
+            states_bar: vec![[0.0; 3]; n + 1],
             sens: vec![[0.0; 15]; n],
+            gn_basis: vec![FreeBasis::default(); n],
+            gn_gain: vec![[[0.0; 3]; 2]; n],
+            gn_ff: vec![[0.0; 2]; n],
             sol: vec![[0.0; 2]; n],
             sol_states: vec![[0.0; 3]; n + 1],
             has_solution: false,
@@ -445,6 +459,12 @@ impl LnmpcSolver {
             SolverMode::Rti => (s.rti_iterations, false),
         };
         let (tol, budget) = (s.tolerance, s.time_budget_us.unwrap_or(f64::INFINITY));
+        // Gauss–Newton directions in `converged` mode until they have been cut back by the line
+        // search `GN_REJECTS` times in this solve (far from the path, or a chattering active set),
+        // then L-BFGS, which carries its pairs from the Gauss–Newton steps. `rti` keeps L-BFGS: its
+        // per-iteration cost is what the 50 µs target is about.
+        let mut use_gn = s.mode == SolverMode::Converged;
+        let mut gn_rejects = 0u32;
         let carry = warm && s.lbfgs_warm && self.lip > 0.0;
         if carry {
             self.shift_memory();
@@ -489,7 +509,7 @@ impl LnmpcSolver {
             // 1. Lipschitz check at ubar: J(ū) ≤ J(u) − ∇Jᵀr + L/2‖r‖².
             let mut tries = 0;
             loop {
-                let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states);
+                let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states_bar);
                 let rr = dot(&self.r, &self.r);
                 let gr = dot(&self.grad, &self.r);
                 if !f_bar.is_finite() {
@@ -524,8 +544,12 @@ impl LnmpcSolver {
             if t0.elapsed().as_secs_f64() * 1e6 > budget {
                 return (SolverStatus::TimeOut, it, res, evals);
             }
-            // 3. L-BFGS direction and FBE line search.
-            self.lbfgs_direction();
+            // 3. Direction (Gauss–Newton on the free inputs in `converged` mode, else L-BFGS) and
+            //    FBE line search.
+            let gn_step = use_gn && self.gn_direction(prob, half, gamma);
+            if !gn_step {
+                self.lbfgs_direction();
+            }
             let rr = dot(&self.r, &self.r);
             let phi = f_u - dot(&self.grad, &self.r) + rr / (2.0 * gamma);
             let sigma = 0.5 * (1.0 - gamma * lip) / (2.0 * gamma);
@@ -572,6 +596,12 @@ impl LnmpcSolver {
             if !f_new.is_finite() {
                 return (SolverStatus::NumericalFailure, it, f64::NAN, evals);
             }
+            if gn_step && tau < 1.0 {
+                gn_rejects += 1;
+                if gn_rejects >= GN_REJECTS {
+                    use_gn = false;
+                }
+            }
             self.lbfgs_push();
             std::mem::swap(&mut self.u, &mut self.u_new);
             std::mem::swap(&mut self.grad, &mut self.grad_new);
@@ -580,6 +610,273 @@ impl LnmpcSolver {
             f_u = f_new;
             it += 1;
         }
+    }
+}
+
+/// The free directions of one stage's input step in the Gauss–Newton subproblem: `m` columns of `z`
+/// (unit vectors in `(u, r)`), `m ∈ {0, 1, 2}`.
+#[derive(Debug, Clone, Copy, Default)]
+struct FreeBasis {
+    m: usize,
+    z: [[f64; 2]; 2],
+}
+
+impl LnmpcSolver {
+    /// Gauss–Newton direction on the inputs the projection leaves free (Pas, Themelis & Patrinos
+    /// 2022, "Gauss–Newton meets PANOC", a structured PANOC direction): `u + d = ū + Z w`, i.e. the
+    /// inputs the projection `ū = Π(u − γ∇J)` put on a bound (or, at stage 0, on the CLF line) stay
+    /// where `ū` put them, and the free ones minimise the Gauss–Newton model of `J` around `u`,
+    ///
+    /// ```text
+    /// min Σ_k ½‖χ_k + δχ_k‖²_{2δQ} + ½‖v_k + δv_k − v_ref,k‖²_{2δR} + ½‖χ_N + δχ_N‖²_{2P}
+    /// s.t. δχ_{k+1} = A_k δχ_k + B_k δv_k,  δχ_0 = 0,  δv_k = (ū_k − u_k) + Z_k w_k,
+    /// ```
+    ///
+    /// (plus the Gauss–Newton term `2δρ ∇g ∇gᵀ` of the softened CLF with `clf = all`), by one
+    /// Riccati recursion, O(N) with nx = 3, nu ≤ 2. `A_k`, `B_k` are the RK4 sensitivities of the
+    /// last `cost_grad` at `u` (`self.sens`, `self.states`). Near the solution the active set is
+    /// that of the solution and this is a (semismooth) Gauss–Newton step for `R(u) = 0`, so PANOC's
+    /// line search accepts `τ = 1` and converges in a few iterations; where it is a poor direction
+    /// (far from the path, where the bilinear terms matter) the FBE line search falls back towards
+    /// the projected-gradient step, so global convergence is that of PANOC. Returns false (and the
+    /// caller uses L-BFGS) on a non-finite or singular subproblem.
+    fn gn_direction(&mut self, prob: &OcpProblem<'_>, half: ([f64; 2], f64), gamma: f64) -> bool {
+        let n = self.obj.n;
+        let o = self.obj;
+        let p = &prob.params;
+        let bx = &p.input_box;
+        // 1. Free subspace of each stage, as the projection in `forward_backward` decided it.
+        for k in 0..n {
+            let (ub, rb) = (self.ubar[2 * k], self.ubar[2 * k + 1]);
+            let fu = ub > bx.u_min && ub < bx.u_max;
+            let fr = rb > bx.r_min && rb < bx.r_max;
+            let mut fb = FreeBasis::default();
+            if fu {
+                fb.z[fb.m] = [1.0, 0.0];
+                fb.m += 1;
+            }
+            if fr {
+                fb.z[fb.m] = [0.0, 1.0];
+                fb.m += 1;
+            }
+            if k == 0 && o.clf != ClfMode::Off {
+                // Same test as `project_stage0`: the projection lies on the CLF line iff the
+                // box-clipped point violates the half-plane; then only the line direction is free
+                // (none at a vertex of line ∩ box).
+                let (a, b) = half;
+                let aa = a[0] * a[0] + a[1] * a[1];
+                let (cu, cr) = bx.clip(
+                    self.u[0] - gamma * self.grad[0],
+                    self.u[1] - gamma * self.grad[1],
+                );
+                if aa > 0.0 && a[0] * cu + a[1] * cr > b {
+                    fb = FreeBasis::default();
+                    if fu && fr {
+                        let na = aa.sqrt();
+                        fb.z[0] = [-a[1] / na, a[0] / na];
+                        fb.m = 1;
+                    }
+                }
+            }
+            self.gn_basis[k] = fb;
+        }
+        // 2. Backward Riccati recursion on the reduced inputs w_k.
+        let xn = self.states[n];
+        let mut pm = [[0.0; 3]; 3];
+        let mut pv = [0.0; 3];
+        for i in 0..3 {
+            pm[i][i] = 2.0 * o.p[i];
+            pv[i] = 2.0 * o.p[i] * xn[i];
+        }
+        for k in (0..n).rev() {
+            let s = &self.sens[k];
+            let mut a = [[0.0; 3]; 3];
+            let mut bm = [[0.0; 2]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    a[i][j] = s[5 * i + j];
+                }
+                bm[i] = [s[5 * i + 3], s[5 * i + 4]];
+            }
+            let x = self.states[k];
+            let v = [self.u[2 * k], self.u[2 * k + 1]];
+            let vr = o.vref(prob.psid_dot[k], p);
+            // Stage Hessian (Gauss–Newton) and gradient.
+            let mut hxx = [[0.0; 3]; 3];
+            let mut hvv = [[0.0; 2]; 2];
+            let mut hvx = [[0.0; 3]; 2];
+            let mut q = [0.0; 3];
+            let mut r = [0.0; 2];
+            for i in 0..3 {
+                hxx[i][i] = 2.0 * o.dt * o.q[i];
+                q[i] = 2.0 * o.dt * o.q[i] * x[i];
+            }
+            for i in 0..2 {
+                hvv[i][i] = 2.0 * o.dt * o.r[i];
+                r[i] = 2.0 * o.dt * o.r[i] * (v[i] - vr[i]);
+            }
+            if k >= 1 && o.clf == ClfMode::All {
+                let (g, dg) = clf_g(&x, v, p);
+                if g > 0.0 {
+                    let c = 2.0 * o.dt * o.rho;
+                    for i in 0..3 {
+                        q[i] += c * g * dg[i];
+                        for j in 0..3 {
+                            hxx[i][j] += c * dg[i] * dg[j];
+                        }
+                    }
+                    for i in 0..2 {
+                        r[i] += c * g * dg[3 + i];
+                        for j in 0..2 {
+                            hvv[i][j] += c * dg[3 + i] * dg[3 + j];
+                        }
+                        for j in 0..3 {
+                            hvx[i][j] += c * dg[3 + i] * dg[j];
+                        }
+                    }
+                }
+            }
+            // Fixed part of the step c = ū_k − u_k and its effect e = B c on the next state.
+            let cst = [self.ubar[2 * k] - v[0], self.ubar[2 * k + 1] - v[1]];
+            let mut pe = pv;
+            for i in 0..3 {
+                for j in 0..3 {
+                    pe[i] += pm[i][j] * (bm[j][0] * cst[0] + bm[j][1] * cst[1]);
+                }
+            }
+            // P A (3×3), P B (3×2).
+            let mut pa = [[0.0; 3]; 3];
+            let mut pb = [[0.0; 2]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    pa[i][j] = pm[i][0] * a[0][j] + pm[i][1] * a[1][j] + pm[i][2] * a[2][j];
+                }
+                for j in 0..2 {
+                    pb[i][j] = pm[i][0] * bm[0][j] + pm[i][1] * bm[1][j] + pm[i][2] * bm[2][j];
+                }
+            }
+            let mut qxx = hxx;
+            let mut qx = q;
+            for i in 0..3 {
+                for j in 0..3 {
+                    qxx[i][j] += a[0][i] * pa[0][j] + a[1][i] * pa[1][j] + a[2][i] * pa[2][j];
+                }
+                qx[i] += hvx[0][i] * cst[0]
+                    + hvx[1][i] * cst[1]
+                    + a[0][i] * pe[0]
+                    + a[1][i] * pe[1]
+                    + a[2][i] * pe[2];
+            }
+            let mut gvx = hvx;
+            let mut gvv = hvv;
+            let mut gv = r;
+            for i in 0..2 {
+                for j in 0..3 {
+                    gvx[i][j] += bm[0][i] * pa[0][j] + bm[1][i] * pa[1][j] + bm[2][i] * pa[2][j];
+                }
+                for j in 0..2 {
+                    gvv[i][j] += bm[0][i] * pb[0][j] + bm[1][i] * pb[1][j] + bm[2][i] * pb[2][j];
+                }
+                gv[i] += hvv[i][0] * cst[0]
+                    + hvv[i][1] * cst[1]
+                    + bm[0][i] * pe[0]
+                    + bm[1][i] * pe[1]
+                    + bm[2][i] * pe[2];
+            }
+            // Reduce onto the free basis: Qwx = Zᵀ Gvx, Qww = Zᵀ Gvv Z, qw = Zᵀ gv.
+            let fb = self.gn_basis[k];
+            let mut qwx = [[0.0; 3]; 2];
+            let mut qww = [[0.0; 2]; 2];
+            let mut qw = [0.0; 2];
+            for c in 0..fb.m {
+                let z = fb.z[c];
+                for j in 0..3 {
+                    qwx[c][j] = z[0] * gvx[0][j] + z[1] * gvx[1][j];
+                }
+                qw[c] = z[0] * gv[0] + z[1] * gv[1];
+                for c2 in 0..fb.m {
+                    let z2 = fb.z[c2];
+                    qww[c][c2] = z[0] * (gvv[0][0] * z2[0] + gvv[0][1] * z2[1])
+                        + z[1] * (gvv[1][0] * z2[0] + gvv[1][1] * z2[1]);
+                }
+            }
+            // K = −Qww⁻¹ Qwx, k = −Qww⁻¹ qw (m ≤ 2: explicit inverse; Qww ≥ 2δR ≻ 0).
+            let mut inv = [[0.0; 2]; 2];
+            match fb.m {
+                1 => {
+                    if !(qww[0][0] > 0.0) {
+                        return false;
+                    }
+                    inv[0][0] = 1.0 / qww[0][0];
+                }
+                2 => {
+                    let det = qww[0][0] * qww[1][1] - qww[0][1] * qww[1][0];
+                    if !(det > 0.0 && qww[0][0] > 0.0) {
+                        return false;
+                    }
+                    inv = [
+                        [qww[1][1] / det, -qww[0][1] / det],
+                        [-qww[1][0] / det, qww[0][0] / det],
+                    ];
+                }
+                _ => {}
+            }
+            let mut kg = [[0.0; 3]; 2];
+            let mut kf = [0.0; 2];
+            for c in 0..fb.m {
+                for j in 0..3 {
+                    kg[c][j] = -(inv[c][0] * qwx[0][j] + inv[c][1] * qwx[1][j]);
+                }
+                kf[c] = -(inv[c][0] * qw[0] + inv[c][1] * qw[1]);
+            }
+            self.gn_gain[k] = kg;
+            self.gn_ff[k] = kf;
+            // P_k = Qxx + Qwxᵀ K, p_k = qx + Qwxᵀ k (symmetrised against rounding).
+            for i in 0..3 {
+                for j in 0..3 {
+                    pm[i][j] = qxx[i][j] + qwx[0][i] * kg[0][j] + qwx[1][i] * kg[1][j];
+                }
+                pv[i] = qx[i] + qwx[0][i] * kf[0] + qwx[1][i] * kf[1];
+            }
+            for i in 0..3 {
+                for j in 0..i {
+                    let m = 0.5 * (pm[i][j] + pm[j][i]);
+                    pm[i][j] = m;
+                    pm[j][i] = m;
+                }
+            }
+        }
+        // 3. Forward pass: δχ_0 = 0, δv_k = c_k + Z_k (K_k δχ_k + k_k).
+        let mut dx = [0.0; 3];
+        for k in 0..n {
+            let fb = self.gn_basis[k];
+            let (kg, kf) = (self.gn_gain[k], self.gn_ff[k]);
+            let mut dv = [
+                self.ubar[2 * k] - self.u[2 * k],
+                self.ubar[2 * k + 1] - self.u[2 * k + 1],
+            ];
+            for c in 0..fb.m {
+                let w = kg[c][0] * dx[0] + kg[c][1] * dx[1] + kg[c][2] * dx[2] + kf[c];
+                dv[0] += fb.z[c][0] * w;
+                dv[1] += fb.z[c][1] * w;
+            }
+            if !(dv[0].is_finite() && dv[1].is_finite()) {
+                return false;
+            }
+            self.d[2 * k] = dv[0];
+            self.d[2 * k + 1] = dv[1];
+            let s = &self.sens[k];
+            let mut nx = [0.0; 3];
+            for (i, nxi) in nx.iter_mut().enumerate() {
+                *nxi = s[5 * i] * dx[0]
+                    + s[5 * i + 1] * dx[1]
+                    + s[5 * i + 2] * dx[2]
+                    + s[5 * i + 3] * dv[0]
+                    + s[5 * i + 4] * dv[1];
+            }
+            dx = nx;
+        }
+        true
     }
 }
 
