@@ -19,7 +19,7 @@ use std::time::Instant;
 
 /// Gauss–Newton directions cut back by the line search this many times in one solve switch the
 /// solve over to L-BFGS (see [`LnmpcSolver::solve`]).
-const GN_REJECTS: u32 = 5;
+const GN_REJECTS: u32 = 15;
 
 /// Where a solve starts.
 #[derive(Debug, Clone, Copy)]
