@@ -640,6 +640,8 @@ impl LnmpcSolver {
     /// (far from the path, where the bilinear terms matter) the FBE line search falls back towards
     /// the projected-gradient step, so global convergence is that of PANOC. Returns false (and the
     /// caller uses L-BFGS) on a non-finite or singular subproblem.
+    // Indexed loops over 3×3 / 2×3 arrays read like the matrix algebra they implement.
+    #[allow(clippy::needless_range_loop)]
     fn gn_direction(&mut self, prob: &OcpProblem<'_>, half: ([f64; 2], f64), gamma: f64) -> bool {
         let n = self.obj.n;
         let o = self.obj;
@@ -804,7 +806,7 @@ impl LnmpcSolver {
             let mut inv = [[0.0; 2]; 2];
             match fb.m {
                 1 => {
-                    if !(qww[0][0] > 0.0) {
+                    if qww[0][0].is_nan() || qww[0][0] <= 0.0 {
                         return false;
                     }
                     inv[0][0] = 1.0 / qww[0][0];
@@ -888,4 +890,110 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[inline]
 fn inf_norm(a: &[f64]) -> f64 {
     a.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Rng;
+    use crate::solver::OcpParams;
+    use nalgebra::{DMatrix, DVector};
+
+    #[test]
+    fn gauss_newton_direction_matches_a_dense_solve() {
+        // With every input strictly inside the box (tiny γ), the direction must be the unconstrained
+        // Gauss–Newton step d = −H⁻¹∇J with H = Σ_k J_kᵀ 2δQ J_k + 2δR I + J_Nᵀ 2P J_N, J_k = ∂χ_k/∂U.
+        // Here J_k comes from central differences of the plain RK4 rollout and H is solved densely by
+        // Cholesky: independent of the Riccati recursion and of the RK4 sensitivities.
+        let n = 8;
+        let settings = LnmpcSettings {
+            horizon_steps: n,
+            clf: ClfMode::Off,
+            terminal_diag: Some([1.0, 2.0, 3.0]),
+            ..Default::default()
+        };
+        let mut solver = LnmpcSolver::new(settings).unwrap();
+        let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.002 * k as f64).collect();
+        let prob = OcpProblem {
+            chi0: [2.0, -1.5, 0.4],
+            psid_dot: &psid,
+            params: OcpParams::default(),
+        };
+        let mut rng = Rng::new(11);
+        for k in 0..n {
+            solver.u[2 * k] = rng.uniform_in(0.2, 0.8);
+            solver.u[2 * k + 1] = rng.uniform_in(-0.1, 0.1);
+        }
+        let obj = solver.obj;
+        obj.cost_grad(
+            &solver.u,
+            &prob,
+            &mut solver.states,
+            &mut solver.sens,
+            &mut solver.grad,
+        );
+        let gamma = 1e-8;
+        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
+        solver.forward_backward(
+            &solver.u,
+            &solver.grad,
+            gamma,
+            &mut ubar,
+            &mut r,
+            &prob,
+            half,
+        );
+        solver.ubar = ubar;
+        solver.r = r;
+        assert!(solver.gn_direction(&prob, half, gamma));
+        let d = solver.d.clone();
+
+        let m = 2 * n;
+        let mut st_p = vec![[0.0; 3]; n + 1];
+        let mut st_m = vec![[0.0; 3]; n + 1];
+        let mut jac = vec![DMatrix::<f64>::zeros(3, m); n + 1];
+        let h = 1e-6;
+        for i in 0..m {
+            let mut up = solver.u.clone();
+            up[i] += h;
+            let mut um = solver.u.clone();
+            um[i] -= h;
+            obj.cost(&up, &prob, &mut st_p);
+            obj.cost(&um, &prob, &mut st_m);
+            for k in 0..=n {
+                for row in 0..3 {
+                    jac[k][(row, i)] = (st_p[k][row] - st_m[k][row]) / (2.0 * h);
+                }
+            }
+        }
+        let mut hess = DMatrix::<f64>::zeros(m, m);
+        for k in 0..=n {
+            let w = if k < n {
+                [
+                    2.0 * obj.dt * obj.q[0],
+                    2.0 * obj.dt * obj.q[1],
+                    2.0 * obj.dt * obj.q[2],
+                ]
+            } else {
+                [2.0 * obj.p[0], 2.0 * obj.p[1], 2.0 * obj.p[2]]
+            };
+            let wm = DMatrix::from_diagonal(&DVector::from_row_slice(&w));
+            hess += jac[k].transpose() * wm * &jac[k];
+        }
+        for k in 0..n {
+            hess[(2 * k, 2 * k)] += 2.0 * obj.dt * obj.r[0];
+            hess[(2 * k + 1, 2 * k + 1)] += 2.0 * obj.dt * obj.r[1];
+        }
+        let g = DVector::from_row_slice(&solver.grad);
+        let dense = -hess.cholesky().unwrap().solve(&g);
+        for i in 0..m {
+            assert!(
+                (d[i] - dense[i]).abs() < 1e-6 * (1.0 + dense[i].abs()),
+                "i={i}: Riccati {} vs dense {}",
+                d[i],
+                dense[i]
+            );
+        }
+    }
 }
