@@ -968,7 +968,7 @@ mod tests {
             }
         }
         let mut hess = DMatrix::<f64>::zeros(m, m);
-        for k in 0..=n {
+        for (k, jk) in jac.iter().enumerate() {
             let w = if k < n {
                 [
                     2.0 * obj.dt * obj.q[0],
@@ -979,7 +979,7 @@ mod tests {
                 [2.0 * obj.p[0], 2.0 * obj.p[1], 2.0 * obj.p[2]]
             };
             let wm = DMatrix::from_diagonal(&DVector::from_row_slice(&w));
-            hess += jac[k].transpose() * wm * &jac[k];
+            hess += jk.transpose() * wm * jk;
         }
         for k in 0..n {
             hess[(2 * k, 2 * k)] += 2.0 * obj.dt * obj.r[0];
