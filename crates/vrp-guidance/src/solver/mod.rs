@@ -31,11 +31,16 @@
 //! Euclidean projection is exact and cheap. That is the setting of PANOC (Stella, Themelis, Sopasakis &
 //! Patrinos 2017, "A simple and efficient algorithm for nonlinear model predictive control", CDC;
 //! Sopasakis, Fresk & Patrinos 2020, OpEn): projected-gradient steps globalised by the
-//! forward–backward envelope, accelerated by L-BFGS directions. Why this and not the alternatives
+//! forward–backward envelope, accelerated by L-BFGS directions; in [`SolverMode::Converged`] the
+//! direction is a Gauss–Newton step on the inputs the projection leaves free, by a Riccati recursion
+//! on the RK4 sensitivities (Pas, Themelis & Patrinos 2022, "Gauss–Newton meets PANOC"), which cuts
+//! the ≈ 45 L-BFGS iterations of a closed-loop step to ≈ 6 (`docs/solver.md`). Why this and not the alternatives
 //! (measured facts in `docs/solver.md`):
 //! - Gauss–Newton SQP converges slowly far from the path (≈ 130 iterations at |x_e|, |y_e| ≈ 10 m):
 //!   the bilinear `r·x_e`, `r·y_e` terms dominate the small input weight, so the GN Hessian is poor.
-//!   PANOC needs no Hessian, and L-BFGS captures the curvature it does see.
+//!   Inside PANOC a poor GN direction only costs line-search cuts (after 15 of them in a solve the
+//!   solve continues with L-BFGS), while near the path, where GN needs 2–5 iterations, it is taken
+//!   whole.
 //! - The CLF binds almost always far from the path, with three active constraints on two variables
 //!   (degenerate multipliers). A projection handles that exactly; an interior-point QP struggles with
 //!   degenerate vertices.

@@ -5,7 +5,9 @@
 //! 1. checks the Lipschitz estimate `L` on the descent lemma at `T(U)` (halving `γ = 0.95/L` if needed);
 //! 2. stops when `‖R(U)‖∞/γ ≤ tol` (the returned sequence is `T(U)`, always feasible);
 //! 3. takes `U⁺ = U − (1 − τ)R(U) + τ d` with the L-BFGS direction `d = −H R(U)` (pairs
-//!    `s = U⁺ − U`, `y = R(U⁺) − R(U)`), halving τ until the forward–backward envelope
+//!    `s = U⁺ − U`, `y = R(U⁺) − R(U)`) — in `converged` mode the Gauss–Newton direction of
+//!    `LnmpcSolver::gn_direction` instead, until it has been cut back `GN_REJECTS` times —,
+//!    halving τ until the forward–backward envelope
 //!    `φ_γ(U) = J(U) − ∇J(U)ᵀR(U) + ‖R(U)‖²/(2γ)` decreases by `σ‖R(U)‖²`; `τ = 0` is the plain
 //!    projected-gradient step, which always passes, so the method is globally convergent to a
 //!    stationary point.
@@ -18,7 +20,7 @@ use crate::ConfigError;
 use std::time::Instant;
 
 /// Gauss–Newton directions cut back by the line search this many times in one solve switch the
-/// solve over to L-BFGS (see [`LnmpcSolver::solve`]).
+/// solve over to L-BFGS (measured best of 1, 2, 5, 15, 40 and never; docs/solver.md).
 const GN_REJECTS: u32 = 15;
 
 /// Where a solve starts.
