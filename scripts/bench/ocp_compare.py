@@ -38,7 +38,9 @@ def main():
     a = ap.parse_args()
     rows = list(csv.DictReader(open(os.path.join(a.run_dir, "timeseries.csv"))))
     chi = np.array([[float(r["x_e"]), float(r["y_e"]), float(r["psi_e"])] for r in rows])
-    rust_t = np.array([float(r["solve_time_us"]) for r in rows])
+    # Wall-clock solve times live beside the time series (they are not deterministic).
+    timing = list(csv.DictReader(open(os.path.join(a.run_dir, "solver_timing.csv"))))
+    rust_t = np.array([float(r["solve_time_us"]) for r in timing])
     s = dict(ref.BASE)
     psid = s["ud"] / 30.0
     ocp = ref.Ocp(s, "paper", "first", psid)
