@@ -7,7 +7,7 @@ loop sees. Two comparisons:
          problem), IPOPT via CasADi (tol 1e-8 here, a fair "converged" setting, not the 1e-10 of the fixture).
   warm : consecutive closed-loop states; IPOPT warm-started from its previous solution shifted by one stage
          (primal and multipliers); Rust times are the ones recorded in the run's CSV (warm, in the loop).
-acados (PyPI comma-deps-acados) is not run: not installed here (see BENCHMARKS.md).
+acados (PyPI comma-deps-acados) is compared by scripts/bench/ocp_compare_acados.py (see BENCHMARKS.md).
 
 Usage:
   cargo build --release -p vrpg
