@@ -304,6 +304,17 @@ impl Objective {
         self.p[0] * chi[0] * chi[0] + self.p[1] * chi[1] * chi[1] + self.p[2] * chi[2] * chi[2]
     }
 
+    /// The softened every-stage CLF term δ·ρ·max(0, g_k)² (`clf = "all"`, stages k ≥ 1 only; zero otherwise).
+    fn soft_clf_penalty(&self, k: usize, chi: &[f64; 3], v: [f64; 2], p: &OcpParams) -> f64 {
+        if k >= 1 && self.clf == ClfMode::All {
+            let g = clf_g(chi, v, p).0;
+            if g > 0.0 {
+                return self.dt * self.rho * g * g;
+            }
+        }
+        0.0
+    }
+
     /// `J(U)` (flat `U = [u₀, r₀, u₁, …]`), filling the predicted states (length N + 1).
     pub fn cost(&self, u: &[f64], prob: &OcpProblem<'_>, states: &mut [[f64; 3]]) -> f64 {
         let p = &prob.params;
@@ -313,13 +324,7 @@ impl Objective {
         for k in 0..self.n {
             let v = [u[2 * k], u[2 * k + 1]];
             let w = prob.psid_dot[k];
-            j += self.stage_cost(&chi, v, w, p);
-            if k >= 1 && self.clf == ClfMode::All {
-                let g = clf_g(&chi, v, p).0;
-                if g > 0.0 {
-                    j += self.dt * self.rho * g * g;
-                }
-            }
+            j += self.stage_cost(&chi, v, w, p) + self.soft_clf_penalty(k, &chi, v, p);
             chi = stage_map(&chi, v, w, self.dt, p);
             states[k + 1] = chi;
         }
@@ -344,13 +349,7 @@ impl Objective {
         for k in 0..self.n {
             let v = [u[2 * k], u[2 * k + 1]];
             let w = prob.psid_dot[k];
-            j += self.stage_cost(&chi, v, w, p);
-            if k >= 1 && self.clf == ClfMode::All {
-                let g = clf_g(&chi, v, p).0;
-                if g > 0.0 {
-                    j += self.dt * self.rho * g * g;
-                }
-            }
+            j += self.stage_cost(&chi, v, w, p) + self.soft_clf_penalty(k, &chi, v, p);
             let (next, s) = stage_map_sens(&chi, v, w, self.dt, p);
             sens[k] = s;
             chi = next;
