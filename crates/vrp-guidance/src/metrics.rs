@@ -24,6 +24,17 @@
 //! [`GuidanceReport::solve_time_us`](crate::guidance::GuidanceReport); and the number of samples where
 //! the guidance law used its fallback.
 //!
+//! **Chatter index** (how well an actuator can follow the commands): over the recorded steps after the
+//! transient (`t_k ≥ t₀ + transient`, default 30 s; clipped so that one step remains), for each of
+//! `u_ref`, `r_ref` (the guidance command) and the applied `τ_X`, `τ_N`: the RMS of the step-to-step
+//! change `Δs_k = s_k − s_{k−1}` (one step = one recorded sample, i.e. one guidance period at
+//! `rates.record_every = 1`), its maximum `|Δs_k|`, and the fraction of steps with `|Δs_k|` above a
+//! jump threshold. The default thresholds are 10 % of each signal's range in the paper's setting:
+//! the input box 𝒰 of Eq. (39d) (`u ∈ [0, 1]` m/s → 0.1 m/s, `r ∈ [−0.2, 0.2]` rad/s → 0.04 rad/s)
+//! and Blucy's actuator limits (`|τ_X| ≤ 100` N → 20 N, `|τ_N| ≤ 60` N·m → 12 N·m). For scale: at
+//! full thrust Blucy's surge speed changes by only ≈ 0.04 m/s in one 0.1 s step, so a surge-speed
+//! reference jump above 0.1 m/s is one the vehicle cannot follow.
+//!
 //! Reference: Åström & Murray (2008), *Feedback Systems*, §5 (error integrals); Fossen (2021) §12 (crab angle).
 //!
 //! ```
@@ -61,6 +72,16 @@ pub struct MetricsSettings {
     pub ye_max: f64,
     /// Length of the steady-state window at the end of the run (s) > 0; clipped to the run. Default 100.
     pub steady_window: f64,
+    /// Start-up transient left out of the chatter index (s) ≥ 0. Default 30.
+    pub transient: f64,
+    /// Jump threshold of the chatter index for `u_ref` (m/s) > 0. Default 0.1.
+    pub jump_u_ref: f64,
+    /// Jump threshold for `r_ref` (rad/s) > 0. Default 0.04.
+    pub jump_r_ref: f64,
+    /// Jump threshold for `τ_X` (N) > 0. Default 20.
+    pub jump_tau_x: f64,
+    /// Jump threshold for `τ_N` (N·m) > 0. Default 12.
+    pub jump_tau_n: f64,
 }
 
 impl Default for MetricsSettings {
@@ -69,6 +90,11 @@ impl Default for MetricsSettings {
             xe_max: 5.0,
             ye_max: 5.0,
             steady_window: 100.0,
+            transient: 30.0,
+            jump_u_ref: 0.1,
+            jump_r_ref: 0.04,
+            jump_tau_x: 20.0,
+            jump_tau_n: 12.0,
         }
     }
 }
@@ -78,7 +104,12 @@ impl MetricsSettings {
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::require_positive("metrics.xe_max", self.xe_max)?;
         ConfigError::require_positive("metrics.ye_max", self.ye_max)?;
-        ConfigError::require_positive("metrics.steady_window", self.steady_window)
+        ConfigError::require_positive("metrics.steady_window", self.steady_window)?;
+        ConfigError::require_in_range_unit("metrics.transient", self.transient, 0.0, 1e9, "s")?;
+        ConfigError::require_positive("metrics.jump_u_ref", self.jump_u_ref)?;
+        ConfigError::require_positive("metrics.jump_r_ref", self.jump_r_ref)?;
+        ConfigError::require_positive("metrics.jump_tau_x", self.jump_tau_x)?;
+        ConfigError::require_positive("metrics.jump_tau_n", self.jump_tau_n)
     }
 }
 
@@ -185,6 +216,32 @@ pub struct RunMetrics {
     pub rms_r_e: f64,
     /// Samples where the guidance law used its fallback.
     pub fallbacks: u64,
+    /// Chatter index: steps counted (after the transient).
+    pub chatter_steps: usize,
+    /// Chatter index: RMS step change of `u_ref` (m/s).
+    pub chatter_rms_du_ref: f64,
+    /// Chatter index: RMS step change of `r_ref` (rad/s).
+    pub chatter_rms_dr_ref: f64,
+    /// Chatter index: RMS step change of the applied `τ_X` (N).
+    pub chatter_rms_dtau_x: f64,
+    /// Chatter index: RMS step change of the applied `τ_N` (N·m).
+    pub chatter_rms_dtau_n: f64,
+    /// Chatter index: largest `|Δu_ref|` (m/s).
+    pub chatter_max_du_ref: f64,
+    /// Chatter index: largest `|Δr_ref|` (rad/s).
+    pub chatter_max_dr_ref: f64,
+    /// Chatter index: largest `|Δτ_X|` (N).
+    pub chatter_max_dtau_x: f64,
+    /// Chatter index: largest `|Δτ_N|` (N·m).
+    pub chatter_max_dtau_n: f64,
+    /// Chatter index: fraction of steps with `|Δu_ref|` above [`MetricsSettings::jump_u_ref`], in [0, 1].
+    pub chatter_jumps_u_ref: f64,
+    /// Chatter index: fraction of steps with `|Δr_ref|` above [`MetricsSettings::jump_r_ref`].
+    pub chatter_jumps_r_ref: f64,
+    /// Chatter index: fraction of steps with `|Δτ_X|` above [`MetricsSettings::jump_tau_x`].
+    pub chatter_jumps_tau_x: f64,
+    /// Chatter index: fraction of steps with `|Δτ_N|` above [`MetricsSettings::jump_tau_n`].
+    pub chatter_jumps_tau_n: f64,
     /// Guidance solve-time percentiles, if the law reports solve times (wall clock: not deterministic).
     pub solve_times: Option<SolveTimes>,
 }
@@ -292,6 +349,29 @@ impl RunMetrics {
             max: st[st.len() - 1],
         });
 
+        // Chatter index: steps k ≥ k₀ (the change from sample k − 1 to k), t_k ≥ t₀ + transient.
+        let k0 = t
+            .iter()
+            .position(|&ti| ti >= t0 + settings.transient)
+            .unwrap_or(n - 1)
+            .clamp(1, n - 1);
+        let chatter_steps = n - k0;
+        let chatter = |f: &dyn Fn(&Sample) -> f64, threshold: f64| {
+            let (mut ss, mut mx, mut jumps) = (0.0f64, 0.0f64, 0usize);
+            for k in k0..n {
+                let d = (f(&samples[k]) - f(&samples[k - 1])).abs();
+                ss += d * d;
+                mx = mx.max(d);
+                jumps += (d > threshold) as usize;
+            }
+            let m = chatter_steps as f64;
+            ((ss / m).sqrt(), mx, jumps as f64 / m)
+        };
+        let cu = chatter(&|s| s.command.u_ref, settings.jump_u_ref);
+        let cr = chatter(&|s| s.command.r_ref, settings.jump_r_ref);
+        let cx = chatter(&|s| s.tau.surge, settings.jump_tau_x);
+        let cn = chatter(&|s| s.tau.yaw, settings.jump_tau_n);
+
         Ok(Self {
             horizon,
             samples: n,
@@ -321,6 +401,19 @@ impl RunMetrics {
             rms_u_e: rms(&|s| s.nu[0] - s.command.u_ref, 0, horizon),
             rms_r_e: rms(&|s| s.nu[2] - s.command.r_ref, 0, horizon),
             fallbacks: samples.iter().filter(|s| s.guidance.fallback).count() as u64,
+            chatter_steps,
+            chatter_rms_du_ref: cu.0,
+            chatter_rms_dr_ref: cr.0,
+            chatter_rms_dtau_x: cx.0,
+            chatter_rms_dtau_n: cn.0,
+            chatter_max_du_ref: cu.1,
+            chatter_max_dr_ref: cr.1,
+            chatter_max_dtau_x: cx.1,
+            chatter_max_dtau_n: cn.1,
+            chatter_jumps_u_ref: cu.2,
+            chatter_jumps_r_ref: cr.2,
+            chatter_jumps_tau_x: cx.2,
+            chatter_jumps_tau_n: cn.2,
             solve_times,
         })
     }

@@ -37,6 +37,7 @@ fn solve_and_guidance_step_do_not_allocate() {
         chi0: chi,
         psid_dot: &psid,
         params: OcpParams::default(),
+        prev_input: None,
     };
     solver.solve(&warm, InitialGuess::Auxiliary).unwrap();
     let before = ALLOCS.load(Ordering::Relaxed);
@@ -45,6 +46,7 @@ fn solve_and_guidance_step_do_not_allocate() {
             chi0: chi,
             psid_dot: &psid,
             params: OcpParams::default(),
+            prev_input: None,
         };
         let g = if k == 0 {
             InitialGuess::Auxiliary

@@ -77,7 +77,7 @@ fn converged_mode_matches_ipopt_on_every_case() {
             tolerance: 1e-9,
             max_iterations: 20_000,
             time_budget_us: None,
-            ..Default::default()
+            ..LnmpcSettings::paper()
         };
         let psid = vec![f(&case["psid_dot"]); n];
         let mut solver = LnmpcSolver::new(settings).unwrap();
@@ -96,6 +96,7 @@ fn converged_mode_matches_ipopt_on_every_case() {
                 chi0,
                 psid_dot: &psid,
                 params,
+                prev_input: None,
             };
             let out = solver.solve(&prob, InitialGuess::Auxiliary).unwrap();
             max_it = max_it.max(out.iterations);

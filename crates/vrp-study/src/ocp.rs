@@ -15,7 +15,7 @@ use crate::error::Result;
 use serde::{Deserialize, Serialize};
 use vrp_guidance::guidance::{InputBox, LyapunovGains};
 use vrp_guidance::solver::{
-    ClfMode, CostForm, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolverMode,
+    ClfMode, CostForm, Formulation, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolverMode,
 };
 
 /// `settings` of the input file; every key optional (`docs/ocp-json.md` lists units, ranges and
@@ -23,6 +23,17 @@ use vrp_guidance::solver::{
 #[derive(Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OcpSettingsInput {
+    /// `paper` | `smooth`; default `paper` here (Eq. 39 exactly), unlike a scenario's
+    /// `[guidance.lnmpc]`, whose default is `smooth`.
+    pub formulation: Option<Formulation>,
+    /// Input-rate weights (smooth formulation).
+    pub increment_weight: Option<[f64; 2]>,
+    /// α of the relaxed stage-0 CLF bound (smooth formulation), 1/s.
+    pub clf_rate: Option<f64>,
+    /// ε of the relaxed stage-0 CLF bound (smooth formulation), m²/s.
+    pub clf_tolerance: Option<f64>,
+    /// ρ₀ of the softened stage-0 CLF (smooth formulation, experimental).
+    pub clf_slack_weight: Option<f64>,
     /// `paper` | `deviation`.
     pub cost_form: Option<CostForm>,
     /// `first` | `all` | `off`.
@@ -89,6 +100,10 @@ pub struct OcpInput {
     /// ψ̇_d (rad/s). Default 0.
     #[serde(default)]
     pub psid_dot: Option<PsidInput>,
+    /// The previously applied input `[u, r]` (m/s, rad/s), the same for every state: the smooth
+    /// formulation's `v_prev`. Default none.
+    #[serde(default)]
+    pub prev_input: Option<[f64; 2]>,
     /// States `[x_e, y_e, ψ_e]`.
     pub states: Vec<[f64; 3]>,
 }
@@ -125,6 +140,11 @@ impl OcpSettingsInput {
         let s = self;
         let d = LnmpcSettings::default();
         let settings = LnmpcSettings {
+            formulation: s.formulation.unwrap_or(Formulation::Paper),
+            increment_weight: s.increment_weight.unwrap_or(d.increment_weight),
+            clf_rate: s.clf_rate.unwrap_or(d.clf_rate),
+            clf_tolerance: s.clf_tolerance.unwrap_or(d.clf_tolerance),
+            clf_slack_weight: s.clf_slack_weight,
             cost_form: s.cost_form.unwrap_or(d.cost_form),
             clf: s.clf.unwrap_or(d.clf),
             horizon_steps: s.horizon_steps.unwrap_or(d.horizon_steps),
@@ -167,6 +187,11 @@ impl OcpSettingsInput {
     /// is a valid input that gives the same solutions).
     pub fn resolved(settings: &LnmpcSettings, params: &OcpParams) -> Self {
         Self {
+            formulation: Some(settings.formulation),
+            increment_weight: Some(settings.increment_weight),
+            clf_rate: Some(settings.clf_rate),
+            clf_tolerance: Some(settings.clf_tolerance),
+            clf_slack_weight: settings.clf_slack_weight,
             cost_form: Some(settings.cost_form),
             clf: Some(settings.clf),
             horizon_steps: Some(settings.horizon_steps),
@@ -215,6 +240,7 @@ pub fn solve_all(input: &OcpInput) -> Result<Vec<OcpSolution>> {
             chi0: *chi0,
             psid_dot: &psid,
             params,
+            prev_input: input.prev_input,
         };
         let o = solver
             .solve(&prob, InitialGuess::Auxiliary)

@@ -30,8 +30,8 @@ use crate::ConfigError;
 /// use vrp_guidance::solver::LnmpcSettings;
 /// use vrp_guidance::vrp::vrp_errors;
 ///
-/// // Paper §6.1 settings; the gains k₁ = 0.8, k₂ = 1 of Eq. (43) are the CLF reference.
-/// let mut law = LnmpcGuidance::new(LnmpcSettings::default(), LyapunovGains::default())?;
+/// // Paper Eq. (39) with the §6.1 settings; the gains k₁ = 0.8, k₂ = 1 of Eq. (43) are the CLF reference.
+/// let mut law = LnmpcGuidance::new(LnmpcSettings::paper(), LyapunovGains::default())?;
 /// let path = Circle::new([0.0, 0.0], 30.0)?;
 /// let reference = Reference::default(); // U_d = 0.5 m/s, E_x = 0.8 m
 /// let eta = [20.0, 0.0, 0.0]; // the paper's start: (x_e, y_e, ψ_e) = (9.2 m, 0, 90°)
@@ -57,6 +57,8 @@ pub struct LnmpcGuidance {
     report: GuidanceReport,
     last: Option<SolveOutcome>,
     has_prediction: bool,
+    /// The command applied over the last guidance period (the smooth formulation's `v_prev`).
+    prev_input: Option<[f64; 2]>,
 }
 
 impl LnmpcGuidance {
@@ -71,6 +73,7 @@ impl LnmpcGuidance {
             report: GuidanceReport::default(),
             last: None,
             has_prediction: false,
+            prev_input: None,
         })
     }
 
@@ -108,6 +111,7 @@ impl Guidance for LnmpcGuidance {
         self.report = GuidanceReport::default();
         self.last = None;
         self.has_prediction = false;
+        self.prev_input = None;
     }
 
     fn step(&mut self, ctx: &GuidanceContext<'_>) -> GuidanceCommand {
@@ -124,6 +128,7 @@ impl Guidance for LnmpcGuidance {
                 input_box: bx,
                 gains: self.gains,
             },
+            prev_input: self.prev_input,
         };
         let guess = if self.solver.settings().warm_start {
             InitialGuess::Shifted
@@ -135,7 +140,7 @@ impl Guidance for LnmpcGuidance {
             u_ref: u_h,
             r_ref: r_h,
         };
-        match self.solver.solve(&prob, guess) {
+        let cmd = match self.solver.solve(&prob, guess) {
             Ok(out) => {
                 let [u, r] = out.first_input;
                 let usable = matches!(
@@ -176,7 +181,9 @@ impl Guidance for LnmpcGuidance {
                 };
                 fallback
             }
-        }
+        };
+        self.prev_input = Some([cmd.u_ref, cmd.r_ref]);
+        cmd
     }
 
     fn report(&self) -> GuidanceReport {

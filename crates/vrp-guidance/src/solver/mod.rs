@@ -76,6 +76,23 @@ pub enum CostForm {
     Deviation,
 }
 
+/// Which optimal control problem the LNMPC solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Formulation {
+    /// Paper Eq. (39) exactly: the options of the smooth formulation are ignored.
+    Paper,
+    /// Eq. (39) with the terms that make the applied input a smooth function of the state
+    /// (`docs/solver.md`, "The smooth formulation"): the input-increment penalty
+    /// [`LnmpcSettings::increment_weight`] against the previously applied input, and the stage-0 CLF
+    /// constraint relaxed to `V̇₁(χ̂, v₀) ≤ max(V̇₁(χ̂, h(χ̂)), −α V₁(χ̂) + ε)` with
+    /// `α` = [`LnmpcSettings::clf_rate`], `ε` = [`LnmpcSettings::clf_tolerance`]. The default of a
+    /// scenario's `[guidance.lnmpc]`.
+    #[default]
+    Smooth,
+}
+
 /// Where the CLF constraint (39e) is imposed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -127,6 +144,21 @@ pub enum FaultInjection {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct LnmpcSettings {
+    /// Which problem: the paper's Eq. (39) exactly, or the smooth formulation. Default `smooth`
+    /// ([`LnmpcSettings::paper`] gives the paper's).
+    pub formulation: Formulation,
+    /// Smooth formulation only: weights `[w_u, w_r]` of the input-rate penalty
+    /// `Σ_k ‖v_k − v_{k−1}‖²_W / δ` (`v_{−1}` the previously applied input, when there is one), i.e.
+    /// `∫ v̇ᵀ W v̇ dt` of the piecewise-constant inputs; units s²·(cost)/(input unit)². Each ≥ 0.
+    /// Default [2, 2] (chosen by the measurements of `docs/solver.md`).
+    pub increment_weight: [f64; 2],
+    /// Smooth formulation only: decrease rate α (1/s) of the relaxed stage-0 CLF bound
+    /// `max(V̇₁(h), −α V₁ + ε)`, ≥ 0. Default 0.
+    pub clf_rate: f64,
+    /// Smooth formulation only: tolerance ε (m²/s) of the relaxed stage-0 CLF bound, ≥ 0: inside the
+    /// band where the error speed's projection on the error is below ε the CLF constraint is not
+    /// imposed, so its direction no longer flips with the sign of a millimetre error. Default 0.
+    pub clf_tolerance: f64,
     /// Cost form. Default `paper`.
     pub cost_form: CostForm,
     /// CLF constraint placement. Default `first`.
@@ -143,6 +175,18 @@ pub struct LnmpcSettings {
     /// Diagonal of the terminal weight P (not δ-weighted), each ≥ 0; none by default (the paper
     /// mentions P and never gives it).
     pub terminal_diag: Option<[f64; 3]>,
+    /// Smooth formulation only: margin σ (in input units, m/s and rad/s alike) of the relaxed stage-0
+    /// CLF bound, ≥ 0: the bound is raised by `σ·‖(x_e, E_x y_e)‖`, so every input within σ of the
+    /// constraint line through `h(χ̂)` is admissible. Default 0.
+    pub clf_margin: f64,
+    /// Smooth formulation only, experimental: impose the stage-0 CLF constraint softly, by the
+    /// penalty `δ·ρ₀·max(0, a·v₀ − b)²` with this ρ₀ (> 0), instead of by the projection. Default none
+    /// (hard). Measured in `docs/solver.md`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub clf_slack_weight: Option<f64>,
     /// Penalty weight ρ of the softened CLF constraint at stages k ≥ 1 (`clf = "all"` only), > 0.
     /// Default 1000.
     pub clf_soft_weight: f64,
@@ -183,6 +227,12 @@ pub struct LnmpcSettings {
 impl Default for LnmpcSettings {
     fn default() -> Self {
         Self {
+            formulation: Formulation::Smooth,
+            increment_weight: [2.0, 2.0],
+            clf_rate: 0.0,
+            clf_tolerance: 0.0,
+            clf_margin: 0.0,
+            clf_slack_weight: None,
             cost_form: CostForm::Paper,
             clf: ClfMode::First,
             horizon_steps: 50,
@@ -206,6 +256,15 @@ impl Default for LnmpcSettings {
 }
 
 impl LnmpcSettings {
+    /// The paper's problem, Eq. (39) with the §6.1 settings: [`Default`] with
+    /// `formulation = paper`.
+    pub fn paper() -> Self {
+        Self {
+            formulation: Formulation::Paper,
+            ..Self::default()
+        }
+    }
+
     /// Check every field; the error names the field (`guidance.lnmpc.*`) and its range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let f = |n: &str| format!("guidance.lnmpc.{n}");
@@ -227,6 +286,21 @@ impl LnmpcSettings {
             for (i, v) in p.iter().enumerate() {
                 ConfigError::require_in_range(&f(&format!("terminal_diag[{i}]")), *v, 0.0, 1e12)?;
             }
+        }
+        for (i, w) in self.increment_weight.iter().enumerate() {
+            ConfigError::require_in_range(&f(&format!("increment_weight[{i}]")), *w, 0.0, 1e12)?;
+        }
+        ConfigError::require_in_range_unit(&f("clf_rate"), self.clf_rate, 0.0, 1e3, "1/s")?;
+        ConfigError::require_in_range_unit(
+            &f("clf_tolerance"),
+            self.clf_tolerance,
+            0.0,
+            1e3,
+            "m^2/s",
+        )?;
+        ConfigError::require_in_range(&f("clf_margin"), self.clf_margin, 0.0, 1e3)?;
+        if let Some(w) = self.clf_slack_weight {
+            ConfigError::require_in_range(&f("clf_slack_weight"), w, 1e-12, 1e12)?;
         }
         ConfigError::require_in_range(&f("clf_soft_weight"), self.clf_soft_weight, 1e-12, 1e12)?;
         ConfigError::require_in_range(&f("tolerance"), self.tolerance, 1e-15, 1.0)?;
@@ -287,6 +361,9 @@ pub enum OcpError {
     /// The initial state is not finite.
     #[error("initial state {0:?} is not finite")]
     NonFiniteState([f64; 3]),
+    /// The previous input (smooth formulation's increment penalty) is not finite.
+    #[error("prev_input {0:?} is not finite")]
+    NonFinitePrevInput([f64; 2]),
     /// The ψ̇_d slice has the wrong length or a non-finite entry.
     #[error("psid_dot: expected {expected} finite values (one per stage), got {got}")]
     BadPsidDot {

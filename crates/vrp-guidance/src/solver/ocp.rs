@@ -1,7 +1,7 @@
 //! The discretised OCP of the module docs: RK4 stage map with its sensitivities, the objective and its
 //! exact gradient (adjoint sweep), the CLF function `g`, and the exact projection onto the feasible set.
 
-use super::{ClfMode, CostForm, LnmpcSettings, OcpError};
+use super::{ClfMode, CostForm, Formulation, LnmpcSettings, OcpError};
 use crate::auxiliary::{InputBox, LyapunovGains};
 use crate::math::{rk4, sat};
 use crate::ConfigError;
@@ -53,6 +53,9 @@ pub struct OcpProblem<'a> {
     pub psid_dot: &'a [f64],
     /// The other problem data.
     pub params: OcpParams,
+    /// The input `[u, r]` applied over the previous guidance period, if any: the smooth formulation
+    /// penalises `v₀ − v_prev` ([`super::LnmpcSettings::increment_weight`]); ignored by the paper's.
+    pub prev_input: Option<[f64; 2]>,
 }
 
 impl OcpProblem<'_> {
@@ -60,6 +63,11 @@ impl OcpProblem<'_> {
     pub fn check(&self, n: usize) -> Result<(), OcpError> {
         if !self.chi0.iter().all(|v| v.is_finite()) {
             return Err(OcpError::NonFiniteState(self.chi0));
+        }
+        if let Some(v) = self.prev_input {
+            if !(v[0].is_finite() && v[1].is_finite()) {
+                return Err(OcpError::NonFinitePrevInput(v));
+            }
         }
         if self.psid_dot.len() != n || !self.psid_dot.iter().all(|v| v.is_finite()) {
             return Err(OcpError::BadPsidDot {
@@ -201,6 +209,29 @@ pub fn clf_halfplane(chi0: &[f64; 3], p: &OcpParams) -> ([f64; 2], f64) {
     (a, a[0] * uh + a[1] * rh)
 }
 
+/// The stage-0 CLF constraint of the smooth formulation as a half-plane `a·v ≤ b`: the same `a` as
+/// [`clf_halfplane`] and the relaxed bound `V̇₁(χ̂, v) ≤ max(V̇₁(χ̂, h(χ̂)), −α V₁(χ̂) + ε)`, i.e.
+/// `b = max(a·h, −α V₁ + ε − U_d (x_e cos ψ_e + y_e sin ψ_e))` with `V₁ = ½(x_e² + y_e²)` (Eq. 40), since
+/// `V̇₁(χ, v) = U_d (x_e cos ψ_e + y_e sin ψ_e) + a·v` on model (36). With `α = ε = 0` the bound is
+/// `max(V̇₁(h), 0)`, already a relaxation; `h(χ̂)` satisfies it, so the problem stays feasible.
+pub fn clf_halfplane_relaxed(
+    chi0: &[f64; 3],
+    p: &OcpParams,
+    rate: f64,
+    tolerance: f64,
+    margin: f64,
+) -> ([f64; 2], f64) {
+    let (a, b) = clf_halfplane(chi0, p);
+    let (x, y, psi) = (chi0[0], chi0[1], chi0[2]);
+    let (s, c) = psi.sin_cos();
+    let v1 = 0.5 * (x * x + y * y);
+    let na = a[0].hypot(a[1]);
+    (
+        a,
+        b.max(-rate * v1 + tolerance - p.ud * (x * c + y * s)) + margin * na,
+    )
+}
+
 /// Euclidean projection of `v` onto `box ∩ {a·w ≤ b}` (2-D), assuming the set is non-empty.
 ///
 /// If the box projection satisfies the half-plane it is the answer; otherwise the projection lies on
@@ -261,6 +292,15 @@ pub struct Objective {
     pub clf: ClfMode,
     /// ρ of the softened CLF (clf = all).
     pub rho: f64,
+    /// The formulation.
+    pub formulation: Formulation,
+    /// Input-rate weights `W` (zeros in the paper formulation): the cost has `‖v_k − v_{k−1}‖²_W / δ`.
+    pub inc: [f64; 2],
+    /// Relaxed stage-0 bound `(α, ε, σ)` (smooth formulation), `None` for the paper's `a·h`.
+    pub relax: Option<(f64, f64, f64)>,
+    /// Stage-0 CLF softened with `δ·ρ₀·max(0, a·v₀ − b)²` instead of imposed (smooth formulation with
+    /// `clf_slack_weight`); `None`: hard (projection).
+    pub soft0: Option<f64>,
 }
 
 impl Objective {
@@ -275,6 +315,74 @@ impl Objective {
             form: s.cost_form,
             clf: s.clf,
             rho: s.clf_soft_weight,
+            formulation: s.formulation,
+            inc: match s.formulation {
+                Formulation::Paper => [0.0; 2],
+                Formulation::Smooth => s.increment_weight,
+            },
+            relax: match s.formulation {
+                Formulation::Paper => None,
+                Formulation::Smooth => Some((s.clf_rate, s.clf_tolerance, s.clf_margin)),
+            },
+            soft0: match (s.formulation, s.clf) {
+                (Formulation::Smooth, ClfMode::First | ClfMode::All) => s.clf_slack_weight,
+                _ => None,
+            },
+        }
+    }
+
+    /// The stage-0 CLF half-plane `a·v₀ ≤ b` of this formulation ([`clf_halfplane`] for the paper's,
+    /// [`clf_halfplane_relaxed`] for the smooth one).
+    pub fn stage0_halfplane(&self, chi0: &[f64; 3], p: &OcpParams) -> ([f64; 2], f64) {
+        match self.relax {
+            None => clf_halfplane(chi0, p),
+            Some((rate, tol, margin)) => clf_halfplane_relaxed(chi0, p, rate, tol, margin),
+        }
+    }
+
+    /// Whether the stage-0 CLF constraint is imposed by the projection (hard).
+    pub fn hard_stage0(&self) -> bool {
+        self.clf != ClfMode::Off && self.soft0.is_none()
+    }
+
+    /// The input-rate term of stage k, `‖v_k − v_{k−1}‖²_W / δ` (none at k = 0 without a previous input).
+    #[inline]
+    fn increment_cost(&self, k: usize, u: &[f64], prev: Option<[f64; 2]>) -> f64 {
+        match self.increment_prev(k, u, prev) {
+            Some(pv) => {
+                let (du, dr) = (u[2 * k] - pv[0], u[2 * k + 1] - pv[1]);
+                (self.inc[0] * du * du + self.inc[1] * dr * dr) / self.dt
+            }
+            None => 0.0,
+        }
+    }
+
+    /// `v_{k−1}` of the input-rate term (None: no term at stage k).
+    #[inline]
+    fn increment_prev(&self, k: usize, u: &[f64], prev: Option<[f64; 2]>) -> Option<[f64; 2]> {
+        if self.inc == [0.0; 2] {
+            None
+        } else if k == 0 {
+            prev
+        } else {
+            Some([u[2 * k - 2], u[2 * k - 1]])
+        }
+    }
+
+    /// The softened stage-0 CLF term `δ·ρ₀·max(0, a·v₀ − b)²` and its `v₀` gradient.
+    #[inline]
+    fn soft_stage0(&self, v: [f64; 2], half: ([f64; 2], f64)) -> (f64, [f64; 2]) {
+        match self.soft0 {
+            Some(rho) => {
+                let g = half.0[0] * v[0] + half.0[1] * v[1] - half.1;
+                if g > 0.0 {
+                    let c = 2.0 * self.dt * rho * g;
+                    (self.dt * rho * g * g, [c * half.0[0], c * half.0[1]])
+                } else {
+                    (0.0, [0.0; 2])
+                }
+            }
+            None => (0.0, [0.0; 2]),
         }
     }
 
@@ -320,7 +428,7 @@ impl Objective {
         let p = &prob.params;
         let mut chi = prob.chi0;
         states[0] = chi;
-        let mut j = 0.0;
+        let mut j = self.extra_terms(u, prob, None);
         for k in 0..self.n {
             let v = [u[2 * k], u[2 * k + 1]];
             let w = prob.psid_dot[k];
@@ -329,6 +437,40 @@ impl Objective {
             states[k + 1] = chi;
         }
         j + self.terminal(&chi)
+    }
+
+    /// The smooth formulation's input-only terms (input rates, softened stage-0 CLF), adding their
+    /// gradient into `grad` when given.
+    fn extra_terms(&self, u: &[f64], prob: &OcpProblem<'_>, mut grad: Option<&mut [f64]>) -> f64 {
+        let mut j = 0.0;
+        if self.inc != [0.0; 2] {
+            for k in 0..self.n {
+                j += self.increment_cost(k, u, prob.prev_input);
+                if let (Some(g), Some(pv)) = (
+                    grad.as_deref_mut(),
+                    self.increment_prev(k, u, prob.prev_input),
+                ) {
+                    let du = 2.0 * self.inc[0] * (u[2 * k] - pv[0]) / self.dt;
+                    let dr = 2.0 * self.inc[1] * (u[2 * k + 1] - pv[1]) / self.dt;
+                    g[2 * k] += du;
+                    g[2 * k + 1] += dr;
+                    if k >= 1 {
+                        g[2 * k - 2] -= du;
+                        g[2 * k - 1] -= dr;
+                    }
+                }
+            }
+        }
+        if self.soft0.is_some() {
+            let half = self.stage0_halfplane(&prob.chi0, &prob.params);
+            let (c, dg) = self.soft_stage0([u[0], u[1]], half);
+            j += c;
+            if let Some(g) = grad {
+                g[0] += dg[0];
+                g[1] += dg[1];
+            }
+        }
+        j
     }
 
     /// `J(U)` and its exact gradient into `grad` (length 2N), using `states` (N + 1) and `sens` (N) as
@@ -397,7 +539,7 @@ impl Objective {
             grad[2 * k + 1] = gr;
             lam = nl;
         }
-        j
+        j + self.extra_terms(u, prob, Some(grad))
     }
 }
 
@@ -411,54 +553,145 @@ mod tests {
             chi0: [3.0, -2.0, 0.7],
             psid_dot: psid,
             params: OcpParams::default(),
+            prev_input: None,
         }
     }
 
     #[test]
     fn gradient_matches_central_differences_for_every_option() {
-        // Independent check of the adjoint: central differences of J itself (error O(h²)).
+        // Independent check of the adjoint: central differences of J itself (error O(h²)), for both
+        // formulations; the smooth one with its input-rate term (with and without a previous input)
+        // and its softened stage-0 CLF, so every term of `extra_terms` is covered.
         let n = 12;
         let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.001 * k as f64).collect();
         let mut rng = Rng::new(3);
-        for form in [CostForm::Paper, CostForm::Deviation] {
-            for clf in [ClfMode::First, ClfMode::All, ClfMode::Off] {
-                let s = LnmpcSettings {
-                    horizon_steps: n,
-                    cost_form: form,
-                    clf,
-                    terminal_diag: Some([1.0, 2.0, 3.0]),
-                    clf_soft_weight: 10.0,
-                    ..Default::default()
-                };
-                let obj = Objective::new(&s);
-                let prob = problem(&psid);
-                let u: Vec<f64> = (0..2 * n)
-                    .map(|i| {
-                        if i % 2 == 0 {
-                            rng.uniform_in(0.0, 1.0)
-                        } else {
-                            rng.uniform_in(-0.2, 0.2)
-                        }
-                    })
-                    .collect();
-                let mut st = vec![[0.0; 3]; n + 1];
-                let mut se = vec![[0.0; 15]; n];
-                let mut g = vec![0.0; 2 * n];
-                obj.cost_grad(&u, &prob, &mut st, &mut se, &mut g);
-                for i in 0..2 * n {
-                    let h = 1e-6;
-                    let mut up = u.clone();
-                    up[i] += h;
-                    let mut um = u.clone();
-                    um[i] -= h;
-                    let fd =
-                        (obj.cost(&up, &prob, &mut st) - obj.cost(&um, &prob, &mut st)) / (2.0 * h);
-                    assert!(
-                        (fd - g[i]).abs() < 1e-5 * (1.0 + fd.abs()),
-                        "{form:?} {clf:?} i={i}: adjoint {} vs fd {fd}",
-                        g[i]
-                    );
+        let smooth = |slack: Option<f64>| LnmpcSettings {
+            formulation: Formulation::Smooth,
+            increment_weight: [0.7, 3.0],
+            clf_rate: 0.3,
+            clf_tolerance: 0.01,
+            clf_slack_weight: slack,
+            ..LnmpcSettings::default()
+        };
+        let variants = [
+            (LnmpcSettings::paper(), None),
+            (smooth(None), None),
+            (smooth(None), Some([0.4, -0.05])),
+            (smooth(Some(50.0)), Some([0.9, 0.1])),
+        ];
+        for (base, prev) in variants {
+            for form in [CostForm::Paper, CostForm::Deviation] {
+                for clf in [ClfMode::First, ClfMode::All, ClfMode::Off] {
+                    let s = LnmpcSettings {
+                        horizon_steps: n,
+                        cost_form: form,
+                        clf,
+                        terminal_diag: Some([1.0, 2.0, 3.0]),
+                        clf_soft_weight: 10.0,
+                        ..base.clone()
+                    };
+                    let obj = Objective::new(&s);
+                    let mut prob = problem(&psid);
+                    prob.prev_input = prev;
+                    let u: Vec<f64> = (0..2 * n)
+                        .map(|i| {
+                            if i % 2 == 0 {
+                                rng.uniform_in(0.0, 1.0)
+                            } else {
+                                rng.uniform_in(-0.2, 0.2)
+                            }
+                        })
+                        .collect();
+                    let mut st = vec![[0.0; 3]; n + 1];
+                    let mut se = vec![[0.0; 15]; n];
+                    let mut g = vec![0.0; 2 * n];
+                    obj.cost_grad(&u, &prob, &mut st, &mut se, &mut g);
+                    let label = format!("{:?} {form:?} {clf:?} prev={prev:?}", s.formulation);
+                    for i in 0..2 * n {
+                        let h = 1e-6;
+                        let mut up = u.clone();
+                        up[i] += h;
+                        let mut um = u.clone();
+                        um[i] -= h;
+                        let fd = (obj.cost(&up, &prob, &mut st) - obj.cost(&um, &prob, &mut st))
+                            / (2.0 * h);
+                        assert!(
+                            (fd - g[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                            "{label} i={i}: adjoint {} vs fd {fd}",
+                            g[i]
+                        );
+                    }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_terms_are_the_documented_sums() {
+        // The smooth formulation's cost minus the paper's, at the same inputs, is exactly
+        // Σ_k ‖v_k − v_{k−1}‖²_W/δ (v_{−1} = prev) + δρ₀ max(0, a·v₀ − b)², evaluated here by hand.
+        let n = 6;
+        let psid = vec![0.02; n];
+        let mut prob = problem(&psid);
+        prob.prev_input = Some([0.3, 0.05]);
+        let u: Vec<f64> = (0..2 * n)
+            .map(|i| if i % 2 == 0 { 0.1 * i as f64 } else { -0.02 * i as f64 })
+            .collect();
+        let (w, rho0) = ([0.7, 3.0], 40.0);
+        let smooth = LnmpcSettings {
+            horizon_steps: n,
+            increment_weight: w,
+            clf_slack_weight: Some(rho0),
+            ..LnmpcSettings::default()
+        };
+        let paper = LnmpcSettings {
+            horizon_steps: n,
+            ..LnmpcSettings::paper()
+        };
+        let mut st = vec![[0.0; 3]; n + 1];
+        let diff = Objective::new(&smooth).cost(&u, &prob, &mut st)
+            - Objective::new(&paper).cost(&u, &prob, &mut st);
+        let dt = smooth.dt;
+        let mut expect = 0.0;
+        let mut prev = prob.prev_input.unwrap();
+        for k in 0..n {
+            let (du, dr) = (u[2 * k] - prev[0], u[2 * k + 1] - prev[1]);
+            expect += (w[0] * du * du + w[1] * dr * dr) / dt;
+            prev = [u[2 * k], u[2 * k + 1]];
+        }
+        let (a, b) = clf_halfplane_relaxed(&prob.chi0, &prob.params, 0.0, 0.0, 0.0);
+        let g0 = a[0] * u[0] + a[1] * u[1] - b;
+        expect += dt * rho0 * g0.max(0.0).powi(2);
+        assert!((diff - expect).abs() < 1e-12 * (1.0 + expect), "{diff} vs {expect}");
+        // And with zero weights the smooth objective is the paper's (no term at all).
+        let zero = LnmpcSettings {
+            increment_weight: [0.0; 2],
+            clf_slack_weight: None,
+            ..smooth
+        };
+        let j0 = Objective::new(&zero).cost(&u, &prob, &mut st);
+        let jp = Objective::new(&paper).cost(&u, &prob, &mut st);
+        assert_eq!(j0, jp);
+    }
+
+    #[test]
+    fn relaxed_bound_is_the_documented_max() {
+        // b of the relaxed half-plane against V̇₁ written out from model (36) by hand.
+        let p = OcpParams::default();
+        for chi in [[1.0, -2.0, 0.4], [0.01, 0.003, 0.8], [-5.0, 7.0, -1.2]] {
+            let (x, y, psi) = (chi[0], chi[1], chi[2]);
+            let vdot = |u: f64, r: f64| x * (p.ud * psi.cos() - u) + y * (p.ud * psi.sin() - p.ex * r);
+            let (uh, rh) = p.gains.clipped(x, y, psi, p.ud, p.ex, &p.input_box);
+            let (alpha, eps) = (0.3, 0.02);
+            let sigma = 0.03;
+            let bound = vdot(uh, rh).max(-alpha * 0.5 * (x * x + y * y) + eps)
+                + sigma * x.hypot(p.ex * y);
+            let (a, b) = clf_halfplane_relaxed(&chi, &p, alpha, eps, sigma);
+            // a·v ≤ b ⇔ V̇₁(v) ≤ bound, checked at two inputs on either side.
+            for v in [[0.2, 0.1], [0.9, -0.15]] {
+                let lhs = a[0] * v[0] + a[1] * v[1] - b;
+                let rhs = vdot(v[0], v[1]) - bound;
+                assert!((lhs - rhs).abs() < 1e-12, "{chi:?} {v:?}: {lhs} vs {rhs}");
             }
         }
     }

@@ -14,7 +14,7 @@
 //!
 //! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
 
-use super::ocp::{clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpProblem};
+use super::ocp::{clf_g, project_stage0, stage_map, Objective, OcpProblem};
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
 use crate::ConfigError;
 use std::time::Instant;
@@ -85,7 +85,7 @@ pub struct LnmpcSolver {
     sens: Vec<[f64; 15]>,
     // Gauss–Newton direction: free-input basis per stage and the Riccati feedback `w = K δχ + k`.
     gn_basis: Vec<FreeBasis>,
-    gn_gain: Vec<[[f64; 3]; 2]>,
+    gn_gain: Vec<[[f64; 5]; 2]>,
     gn_ff: Vec<[f64; 2]>,
     // The solution.
     sol: Vec<[f64; 2]>,
@@ -125,7 +125,7 @@ impl LnmpcSolver {
             states_bar: vec![[0.0; 3]; n + 1],
             sens: vec![[0.0; 15]; n],
             gn_basis: vec![FreeBasis::default(); n],
-            gn_gain: vec![[[0.0; 3]; 2]; n],
+            gn_gain: vec![[[0.0; 5]; 2]; n],
             gn_ff: vec![[0.0; 2]; n],
             sol: vec![[0.0; 2]; n],
             sol_states: vec![[0.0; 3]; n + 1],
@@ -179,7 +179,7 @@ impl LnmpcSolver {
 
     fn project(&self, v: &mut [f64], prob: &OcpProblem<'_>, half: ([f64; 2], f64)) {
         let bx = &prob.params.input_box;
-        let w0 = if self.obj.clf == ClfMode::Off {
+        let w0 = if !self.obj.hard_stage0() {
             let (a, b) = bx.clip(v[0], v[1]);
             [a, b]
         } else {
@@ -404,7 +404,7 @@ impl LnmpcSolver {
         let warm = matches!(guess, InitialGuess::Shifted) && self.has_solution;
         self.initial_guess(prob, guess)?;
         self.solves += 1;
-        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let half = self.obj.stage0_halfplane(&prob.chi0, &prob.params);
         let (status, iterations, residual, evals) = self.panoc(prob, half, t0, warm);
         // Publish the solution ubar (feasible by construction) and its predicted states.
         let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
@@ -421,7 +421,8 @@ impl LnmpcSolver {
         self.has_solution = status != SolverStatus::NumericalFailure;
         let mut first = self.sol[0];
         let clf_active = self.obj.clf != ClfMode::Off && {
-            let (g, _) = clf_g(&prob.chi0, first, &prob.params);
+            // g = a·v₀ − b of this formulation's stage-0 half-plane (the paper's: Eq. 39e).
+            let g = half.0[0] * first[0] + half.0[1] * first[1] - half.1;
             let scale = prob.chi0[0].abs() + prob.chi0[1].abs();
             scale > 0.0 && g >= -1e-9 * scale
         };
@@ -663,7 +664,7 @@ impl LnmpcSolver {
                 fb.z[fb.m] = [0.0, 1.0];
                 fb.m += 1;
             }
-            if k == 0 && o.clf != ClfMode::Off {
+            if k == 0 && o.hard_stage0() {
                 // Same test as `project_stage0`: the projection lies on the CLF line iff the
                 // box-clipped point violates the half-plane; then only the line direction is free
                 // (none at a vertex of line ∩ box).
@@ -684,32 +685,40 @@ impl LnmpcSolver {
             }
             self.gn_basis[k] = fb;
         }
-        // 2. Backward Riccati recursion on the reduced inputs w_k.
+        // 2. Backward Riccati recursion on the reduced inputs w_k, on the state augmented by the
+        //    previous input, z_k = [χ_k, v_{k−1}] (NZ = 5), so that the input-rate term of the smooth
+        //    formulation, ‖v_k − v_{k−1}‖²_W/δ, is a stage cost of (z_k, v_k): z_{k+1} = [F(χ_k, v_k), v_k],
+        //    δz_0 = 0 (χ̂ and the previously applied input are data). With W = 0 the v_{k−1} rows and
+        //    columns stay zero and the recursion is the plain one on χ.
+        const NZ: usize = 5;
         let xn = self.states[n];
-        let mut pm = [[0.0; 3]; 3];
-        let mut pv = [0.0; 3];
+        let mut pm = [[0.0; NZ]; NZ];
+        let mut pv = [0.0; NZ];
         for i in 0..3 {
             pm[i][i] = 2.0 * o.p[i];
             pv[i] = 2.0 * o.p[i] * xn[i];
         }
+        let inc_on = o.inc != [0.0; 2];
         for k in (0..n).rev() {
             let s = &self.sens[k];
-            let mut a = [[0.0; 3]; 3];
-            let mut bm = [[0.0; 2]; 3];
+            let mut a = [[0.0; NZ]; NZ];
+            let mut bm = [[0.0; 2]; NZ];
             for i in 0..3 {
                 for j in 0..3 {
                     a[i][j] = s[5 * i + j];
                 }
                 bm[i] = [s[5 * i + 3], s[5 * i + 4]];
             }
+            bm[3][0] = 1.0;
+            bm[4][1] = 1.0;
             let x = self.states[k];
             let v = [self.u[2 * k], self.u[2 * k + 1]];
             let vr = o.vref(prob.psid_dot[k], p);
             // Stage Hessian (Gauss–Newton) and gradient.
-            let mut hxx = [[0.0; 3]; 3];
+            let mut hxx = [[0.0; NZ]; NZ];
             let mut hvv = [[0.0; 2]; 2];
-            let mut hvx = [[0.0; 3]; 2];
-            let mut q = [0.0; 3];
+            let mut hvx = [[0.0; NZ]; 2];
+            let mut q = [0.0; NZ];
             let mut r = [0.0; 2];
             for i in 0..3 {
                 hxx[i][i] = 2.0 * o.dt * o.q[i];
@@ -718,6 +727,38 @@ impl LnmpcSolver {
             for i in 0..2 {
                 hvv[i][i] = 2.0 * o.dt * o.r[i];
                 r[i] = 2.0 * o.dt * o.r[i] * (v[i] - vr[i]);
+            }
+            if inc_on {
+                let prev = if k == 0 {
+                    prob.prev_input
+                } else {
+                    Some([self.u[2 * k - 2], self.u[2 * k - 1]])
+                };
+                if let Some(pr) = prev {
+                    for i in 0..2 {
+                        let w = 2.0 * o.inc[i] / o.dt;
+                        let d = w * (v[i] - pr[i]);
+                        hvv[i][i] += w;
+                        hxx[3 + i][3 + i] += w;
+                        hvx[i][3 + i] -= w;
+                        r[i] += d;
+                        q[3 + i] -= d;
+                    }
+                }
+            }
+            if k == 0 && o.soft0.is_some() {
+                // Softened stage-0 CLF δρ₀ max(0, a·v₀ − b)²: linear g, so its GN term is exact.
+                let (ah, bh) = half;
+                let g = ah[0] * v[0] + ah[1] * v[1] - bh;
+                if g > 0.0 {
+                    let c = 2.0 * o.dt * o.soft0.unwrap_or(0.0);
+                    for i in 0..2 {
+                        r[i] += c * g * ah[i];
+                        for j in 0..2 {
+                            hvv[i][j] += c * ah[i] * ah[j];
+                        }
+                    }
+                }
             }
             if k >= 1 && o.clf == ClfMode::All {
                 let (g, dg) = clf_g(&x, v, p);
@@ -743,58 +784,54 @@ impl LnmpcSolver {
             // Fixed part of the step c = ū_k − u_k and its effect e = B c on the next state.
             let cst = [self.ubar[2 * k] - v[0], self.ubar[2 * k + 1] - v[1]];
             let mut pe = pv;
-            for i in 0..3 {
-                for j in 0..3 {
+            for i in 0..NZ {
+                for j in 0..NZ {
                     pe[i] += pm[i][j] * (bm[j][0] * cst[0] + bm[j][1] * cst[1]);
                 }
             }
-            // P A (3×3), P B (3×2).
-            let mut pa = [[0.0; 3]; 3];
-            let mut pb = [[0.0; 2]; 3];
-            for i in 0..3 {
-                for j in 0..3 {
-                    pa[i][j] = pm[i][0] * a[0][j] + pm[i][1] * a[1][j] + pm[i][2] * a[2][j];
+            // P A (NZ×NZ), P B (NZ×2).
+            let mut pa = [[0.0; NZ]; NZ];
+            let mut pb = [[0.0; 2]; NZ];
+            for i in 0..NZ {
+                for j in 0..NZ {
+                    pa[i][j] = (0..NZ).map(|l| pm[i][l] * a[l][j]).sum();
                 }
                 for j in 0..2 {
-                    pb[i][j] = pm[i][0] * bm[0][j] + pm[i][1] * bm[1][j] + pm[i][2] * bm[2][j];
+                    pb[i][j] = (0..NZ).map(|l| pm[i][l] * bm[l][j]).sum();
                 }
             }
             let mut qxx = hxx;
             let mut qx = q;
-            for i in 0..3 {
-                for j in 0..3 {
-                    qxx[i][j] += a[0][i] * pa[0][j] + a[1][i] * pa[1][j] + a[2][i] * pa[2][j];
+            for i in 0..NZ {
+                for j in 0..NZ {
+                    qxx[i][j] += (0..NZ).map(|l| a[l][i] * pa[l][j]).sum::<f64>();
                 }
                 qx[i] += hvx[0][i] * cst[0]
                     + hvx[1][i] * cst[1]
-                    + a[0][i] * pe[0]
-                    + a[1][i] * pe[1]
-                    + a[2][i] * pe[2];
+                    + (0..NZ).map(|l| a[l][i] * pe[l]).sum::<f64>();
             }
             let mut gvx = hvx;
             let mut gvv = hvv;
             let mut gv = r;
             for i in 0..2 {
-                for j in 0..3 {
-                    gvx[i][j] += bm[0][i] * pa[0][j] + bm[1][i] * pa[1][j] + bm[2][i] * pa[2][j];
+                for j in 0..NZ {
+                    gvx[i][j] += (0..NZ).map(|l| bm[l][i] * pa[l][j]).sum::<f64>();
                 }
                 for j in 0..2 {
-                    gvv[i][j] += bm[0][i] * pb[0][j] + bm[1][i] * pb[1][j] + bm[2][i] * pb[2][j];
+                    gvv[i][j] += (0..NZ).map(|l| bm[l][i] * pb[l][j]).sum::<f64>();
                 }
                 gv[i] += hvv[i][0] * cst[0]
                     + hvv[i][1] * cst[1]
-                    + bm[0][i] * pe[0]
-                    + bm[1][i] * pe[1]
-                    + bm[2][i] * pe[2];
+                    + (0..NZ).map(|l| bm[l][i] * pe[l]).sum::<f64>();
             }
             // Reduce onto the free basis: Qwx = Zᵀ Gvx, Qww = Zᵀ Gvv Z, qw = Zᵀ gv.
             let fb = self.gn_basis[k];
-            let mut qwx = [[0.0; 3]; 2];
+            let mut qwx = [[0.0; NZ]; 2];
             let mut qww = [[0.0; 2]; 2];
             let mut qw = [0.0; 2];
             for c in 0..fb.m {
                 let z = fb.z[c];
-                for j in 0..3 {
+                for j in 0..NZ {
                     qwx[c][j] = z[0] * gvx[0][j] + z[1] * gvx[1][j];
                 }
                 qw[c] = z[0] * gv[0] + z[1] * gv[1];
@@ -825,10 +862,10 @@ impl LnmpcSolver {
                 }
                 _ => {}
             }
-            let mut kg = [[0.0; 3]; 2];
+            let mut kg = [[0.0; NZ]; 2];
             let mut kf = [0.0; 2];
             for c in 0..fb.m {
-                for j in 0..3 {
+                for j in 0..NZ {
                     kg[c][j] = -(inv[c][0] * qwx[0][j] + inv[c][1] * qwx[1][j]);
                 }
                 kf[c] = -(inv[c][0] * qw[0] + inv[c][1] * qw[1]);
@@ -836,13 +873,13 @@ impl LnmpcSolver {
             self.gn_gain[k] = kg;
             self.gn_ff[k] = kf;
             // P_k = Qxx + Qwxᵀ K, p_k = qx + Qwxᵀ k (symmetrised against rounding).
-            for i in 0..3 {
-                for j in 0..3 {
+            for i in 0..NZ {
+                for j in 0..NZ {
                     pm[i][j] = qxx[i][j] + qwx[0][i] * kg[0][j] + qwx[1][i] * kg[1][j];
                 }
                 pv[i] = qx[i] + qwx[0][i] * kf[0] + qwx[1][i] * kf[1];
             }
-            for i in 0..3 {
+            for i in 0..NZ {
                 for j in 0..i {
                     let m = 0.5 * (pm[i][j] + pm[j][i]);
                     pm[i][j] = m;
@@ -850,8 +887,8 @@ impl LnmpcSolver {
                 }
             }
         }
-        // 3. Forward pass: δχ_0 = 0, δv_k = c_k + Z_k (K_k δχ_k + k_k).
-        let mut dx = [0.0; 3];
+        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
+        let mut dz = [0.0; NZ];
         for k in 0..n {
             let fb = self.gn_basis[k];
             let (kg, kf) = (self.gn_gain[k], self.gn_ff[k]);
@@ -860,7 +897,7 @@ impl LnmpcSolver {
                 self.ubar[2 * k + 1] - self.u[2 * k + 1],
             ];
             for c in 0..fb.m {
-                let w = kg[c][0] * dx[0] + kg[c][1] * dx[1] + kg[c][2] * dx[2] + kf[c];
+                let w = (0..NZ).map(|j| kg[c][j] * dz[j]).sum::<f64>() + kf[c];
                 dv[0] += fb.z[c][0] * w;
                 dv[1] += fb.z[c][1] * w;
             }
@@ -870,15 +907,17 @@ impl LnmpcSolver {
             self.d[2 * k] = dv[0];
             self.d[2 * k + 1] = dv[1];
             let s = &self.sens[k];
-            let mut nx = [0.0; 3];
-            for (i, nxi) in nx.iter_mut().enumerate() {
-                *nxi = s[5 * i] * dx[0]
-                    + s[5 * i + 1] * dx[1]
-                    + s[5 * i + 2] * dx[2]
+            let mut nz = [0.0; NZ];
+            for (i, nzi) in nz.iter_mut().enumerate().take(3) {
+                *nzi = s[5 * i] * dz[0]
+                    + s[5 * i + 1] * dz[1]
+                    + s[5 * i + 2] * dz[2]
                     + s[5 * i + 3] * dv[0]
                     + s[5 * i + 4] * dv[1];
             }
-            dx = nx;
+            nz[3] = dv[0];
+            nz[4] = dv[1];
+            dz = nz;
         }
         true
     }
@@ -904,98 +943,155 @@ mod tests {
     #[test]
     fn gauss_newton_direction_matches_a_dense_solve() {
         // With every input strictly inside the box (tiny γ), the direction must be the unconstrained
-        // Gauss–Newton step d = −H⁻¹∇J with H = Σ_k J_kᵀ 2δQ J_k + 2δR I + J_Nᵀ 2P J_N, J_k = ∂χ_k/∂U.
-        // Here J_k comes from central differences of the plain RK4 rollout and H is solved densely by
-        // Cholesky: independent of the Riccati recursion and of the RK4 sensitivities.
+        // Gauss–Newton step d = −H⁻¹∇J with H = Σ_k J_kᵀ 2δQ J_k + 2δR I + J_Nᵀ 2P J_N (+ the smooth
+        // formulation's exact quadratic terms: Dᵀ(2W/δ)D of the input rates, D the difference operator
+        // with v_{−1} = prev fixed, and 2δρ₀ a aᵀ of the softened stage-0 CLF where it is violated),
+        // J_k = ∂χ_k/∂U. Here J_k comes from central differences of the plain RK4 rollout and H is
+        // solved densely by Cholesky: independent of the Riccati recursion (and of its augmentation by
+        // the previous input) and of the RK4 sensitivities.
         let n = 8;
-        let settings = LnmpcSettings {
-            horizon_steps: n,
-            clf: ClfMode::Off,
-            terminal_diag: Some([1.0, 2.0, 3.0]),
-            ..Default::default()
-        };
-        let mut solver = LnmpcSolver::new(settings).unwrap();
-        let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.002 * k as f64).collect();
-        let prob = OcpProblem {
-            chi0: [2.0, -1.5, 0.4],
-            psid_dot: &psid,
-            params: OcpParams::default(),
-        };
-        let mut rng = Rng::new(11);
-        for k in 0..n {
-            solver.u[2 * k] = rng.uniform_in(0.2, 0.8);
-            solver.u[2 * k + 1] = rng.uniform_in(-0.1, 0.1);
-        }
-        let obj = solver.obj;
-        obj.cost_grad(
-            &solver.u,
-            &prob,
-            &mut solver.states,
-            &mut solver.sens,
-            &mut solver.grad,
-        );
-        let gamma = 1e-8;
-        let half = clf_halfplane(&prob.chi0, &prob.params);
-        let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
-        solver.forward_backward(
-            &solver.u,
-            &solver.grad,
-            gamma,
-            &mut ubar,
-            &mut r,
-            &prob,
-            half,
-        );
-        solver.ubar = ubar;
-        solver.r = r;
-        assert!(solver.gn_direction(&prob, half, gamma));
-        let d = solver.d.clone();
+        let cases = [
+            (
+                LnmpcSettings {
+                    horizon_steps: n,
+                    clf: ClfMode::Off,
+                    terminal_diag: Some([1.0, 2.0, 3.0]),
+                    ..LnmpcSettings::paper()
+                },
+                None,
+            ),
+            (
+                LnmpcSettings {
+                    horizon_steps: n,
+                    clf: ClfMode::Off,
+                    terminal_diag: Some([1.0, 2.0, 3.0]),
+                    increment_weight: [0.8, 3.0],
+                    ..LnmpcSettings::default()
+                },
+                Some([0.45, 0.03]),
+            ),
+            (
+                LnmpcSettings {
+                    horizon_steps: n,
+                    clf: ClfMode::First,
+                    increment_weight: [0.5, 0.2],
+                    clf_slack_weight: Some(30.0),
+                    ..LnmpcSettings::default()
+                },
+                None,
+            ),
+        ];
+        for (settings, prev) in cases {
+            let mut solver = LnmpcSolver::new(settings.clone()).unwrap();
+            let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.002 * k as f64).collect();
+            let prob = OcpProblem {
+                chi0: [2.0, -1.5, 0.4],
+                psid_dot: &psid,
+                params: OcpParams::default(),
+                prev_input: prev,
+            };
+            let mut rng = Rng::new(11);
+            for k in 0..n {
+                solver.u[2 * k] = rng.uniform_in(0.2, 0.8);
+                solver.u[2 * k + 1] = rng.uniform_in(-0.1, 0.1);
+            }
+            let obj = solver.obj;
+            obj.cost_grad(
+                &solver.u,
+                &prob,
+                &mut solver.states,
+                &mut solver.sens,
+                &mut solver.grad,
+            );
+            let gamma = 1e-8;
+            let half = obj.stage0_halfplane(&prob.chi0, &prob.params);
+            let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
+            solver.forward_backward(
+                &solver.u,
+                &solver.grad,
+                gamma,
+                &mut ubar,
+                &mut r,
+                &prob,
+                half,
+            );
+            solver.ubar = ubar;
+            solver.r = r;
+            assert!(solver.gn_direction(&prob, half, gamma));
+            let d = solver.d.clone();
 
-        let m = 2 * n;
-        let mut st_p = vec![[0.0; 3]; n + 1];
-        let mut st_m = vec![[0.0; 3]; n + 1];
-        let mut jac = vec![DMatrix::<f64>::zeros(3, m); n + 1];
-        let h = 1e-6;
-        for i in 0..m {
-            let mut up = solver.u.clone();
-            up[i] += h;
-            let mut um = solver.u.clone();
-            um[i] -= h;
-            obj.cost(&up, &prob, &mut st_p);
-            obj.cost(&um, &prob, &mut st_m);
-            for k in 0..=n {
-                for row in 0..3 {
-                    jac[k][(row, i)] = (st_p[k][row] - st_m[k][row]) / (2.0 * h);
+            let m = 2 * n;
+            let mut st_p = vec![[0.0; 3]; n + 1];
+            let mut st_m = vec![[0.0; 3]; n + 1];
+            let mut jac = vec![DMatrix::<f64>::zeros(3, m); n + 1];
+            let h = 1e-6;
+            for i in 0..m {
+                let mut up = solver.u.clone();
+                up[i] += h;
+                let mut um = solver.u.clone();
+                um[i] -= h;
+                obj.cost(&up, &prob, &mut st_p);
+                obj.cost(&um, &prob, &mut st_m);
+                for k in 0..=n {
+                    for row in 0..3 {
+                        jac[k][(row, i)] = (st_p[k][row] - st_m[k][row]) / (2.0 * h);
+                    }
                 }
             }
-        }
-        let mut hess = DMatrix::<f64>::zeros(m, m);
-        for (k, jk) in jac.iter().enumerate() {
-            let w = if k < n {
-                [
-                    2.0 * obj.dt * obj.q[0],
-                    2.0 * obj.dt * obj.q[1],
-                    2.0 * obj.dt * obj.q[2],
-                ]
-            } else {
-                [2.0 * obj.p[0], 2.0 * obj.p[1], 2.0 * obj.p[2]]
-            };
-            let wm = DMatrix::from_diagonal(&DVector::from_row_slice(&w));
-            hess += jk.transpose() * wm * jk;
-        }
-        for k in 0..n {
-            hess[(2 * k, 2 * k)] += 2.0 * obj.dt * obj.r[0];
-            hess[(2 * k + 1, 2 * k + 1)] += 2.0 * obj.dt * obj.r[1];
-        }
-        let g = DVector::from_row_slice(&solver.grad);
-        let dense = -hess.cholesky().unwrap().solve(&g);
-        for i in 0..m {
-            assert!(
-                (d[i] - dense[i]).abs() < 1e-6 * (1.0 + dense[i].abs()),
-                "i={i}: Riccati {} vs dense {}",
-                d[i],
-                dense[i]
-            );
+            let mut hess = DMatrix::<f64>::zeros(m, m);
+            for (k, jk) in jac.iter().enumerate() {
+                let w = if k < n {
+                    [
+                        2.0 * obj.dt * obj.q[0],
+                        2.0 * obj.dt * obj.q[1],
+                        2.0 * obj.dt * obj.q[2],
+                    ]
+                } else {
+                    [2.0 * obj.p[0], 2.0 * obj.p[1], 2.0 * obj.p[2]]
+                };
+                let wm = DMatrix::from_diagonal(&DVector::from_row_slice(&w));
+                hess += jk.transpose() * wm * jk;
+            }
+            for k in 0..n {
+                hess[(2 * k, 2 * k)] += 2.0 * obj.dt * obj.r[0];
+                hess[(2 * k + 1, 2 * k + 1)] += 2.0 * obj.dt * obj.r[1];
+            }
+            // Input rates: row k of D is e_k − e_{k−1} per input component (only e_0 at k = 0, and
+            // no row at k = 0 without a previous input).
+            let inc = settings.increment_weight;
+            for k in 0..n {
+                if k == 0 && prev.is_none() {
+                    continue;
+                }
+                for c in 0..2 {
+                    let mut row = DVector::<f64>::zeros(m);
+                    row[2 * k + c] = 1.0;
+                    if k >= 1 {
+                        row[2 * k - 2 + c] = -1.0;
+                    }
+                    hess += (2.0 * inc[c] / obj.dt) * &row * row.transpose();
+                }
+            }
+            if let Some(rho0) = settings.clf_slack_weight {
+                let (a, b) = half;
+                if a[0] * solver.u[0] + a[1] * solver.u[1] > b {
+                    let mut row = DVector::<f64>::zeros(m);
+                    row[0] = a[0];
+                    row[1] = a[1];
+                    hess += (2.0 * obj.dt * rho0) * &row * row.transpose();
+                }
+            }
+            let g = DVector::from_row_slice(&solver.grad);
+            let dense = -hess.cholesky().unwrap().solve(&g);
+            for i in 0..m {
+                assert!(
+                    (d[i] - dense[i]).abs() < 1e-6 * (1.0 + dense[i].abs()),
+                    "{:?} i={i}: Riccati {} vs dense {}",
+                    settings.formulation,
+                    d[i],
+                    dense[i]
+                );
+            }
         }
     }
 }

@@ -1,0 +1,124 @@
+//! Measure the LNMPC's formulations in closed loop: the chatter index, saturation and tracking of
+//! scenarios (i) and (ii) for the paper's Eq. (39) and candidates of the smooth formulation, beside
+//! VRP-PI in the same run (the measurements behind `docs/solver.md`, "The smooth formulation").
+//!
+//! ```sh
+//! cargo run --release -p vrp-guidance --example lnmpc_formulations
+//! cargo run --release -p vrp-guidance --example lnmpc_formulations -- 'w=4,eps=0.02' 'w=1,rho0=1e4'
+//! ```
+//!
+//! A candidate is `key=value` pairs: `paper` (Eq. 39), `w` (both increment weights), `wu`, `wr`,
+//! `alpha` (clf_rate), `eps` (clf_tolerance), `sigma` (clf_margin), `rho0` (clf_slack_weight), `dev` (cost_form = deviation), `term` (terminal_diag, all three); a trailing `,dump=PATH` writes the time series to `PATH-i.csv`, `PATH-ii.csv`. Without arguments the
+//! default (smooth) settings and the paper's run.
+
+use std::error::Error;
+use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
+use vrp_guidance::scenario::Scenario;
+use vrp_guidance::sim::MemoryRecorder;
+use vrp_guidance::solver::{Formulation, LnmpcSettings};
+
+fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
+    let mut s = LnmpcSettings::default();
+    for kv in spec.split(',').filter(|x| !x.is_empty()) {
+        let (k, v) = kv.split_once('=').unwrap_or((kv, ""));
+        let num = || v.parse::<f64>();
+        match k {
+            "paper" => s.formulation = Formulation::Paper,
+            "default" => {}
+            "w" => s.increment_weight = [num()?; 2],
+            "wu" => s.increment_weight[0] = num()?,
+            "wr" => s.increment_weight[1] = num()?,
+            "alpha" => s.clf_rate = num()?,
+            "eps" => s.clf_tolerance = num()?,
+            "sigma" => s.clf_margin = num()?,
+            "rho0" => s.clf_slack_weight = Some(num()?),
+            "dev" => s.cost_form = vrp_guidance::solver::CostForm::Deviation,
+            "term" => s.terminal_diag = Some([num()?; 3]),
+            _ => return Err(format!("unknown key '{k}'").into()),
+        }
+    }
+    Ok(s)
+}
+
+fn run(preset: &str, law: &str, lnmpc: Option<&LnmpcSettings>) -> Result<RunMetrics, Box<dyn Error>> {
+    run_dump(preset, law, lnmpc, None)
+}
+
+fn run_dump(
+    preset: &str,
+    law: &str,
+    lnmpc: Option<&LnmpcSettings>,
+    dump: Option<&str>,
+) -> Result<RunMetrics, Box<dyn Error>> {
+    let mut sc = Scenario::preset(preset)?;
+    sc.guidance.law = law.into();
+    if let Some(l) = lnmpc {
+        sc.guidance.lnmpc = l.clone();
+    } else {
+        sc.observer.kind = "none".into();
+    }
+    let mut sim = sc.build()?;
+    let mut rec = MemoryRecorder::default();
+    sim.run_for(sc.duration, &mut rec)?;
+    if let Some(path) = dump {
+        use std::fmt::Write;
+        let mut f = String::from("t,u_ref,r_ref,tau_x,tau_n,x_e,y_e,psi_e,clf_active,iterations,u,r\n");
+        for x in &rec.samples {
+            writeln!(
+                f,
+                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                x.t,
+                x.command.u_ref,
+                x.command.r_ref,
+                x.tau.surge,
+                x.tau.yaw,
+                x.errors.x_e,
+                x.errors.y_e,
+                x.errors.psi_e,
+                x.guidance.clf_active.unwrap_or(false) as u8,
+                x.guidance.iterations.unwrap_or(0),
+                x.nu[0],
+                x.nu[2]
+            )?;
+        }
+        std::fs::write(path, f)?;
+    }
+    Ok(RunMetrics::compute(&rec.samples, &MetricsSettings::default())?)
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let mut specs: Vec<String> = std::env::args().skip(1).collect();
+    if specs.is_empty() {
+        specs = vec!["paper".into(), "default".into()];
+    }
+    println!("| candidate | scenario | RMS Δu_ref (m/s) | max Δu_ref (m/s) | steps Δu_ref>0.1 | RMS Δτ_X (N) | ×VRP-PI | RMS Δτ_N (N·m) | τ_X sat (%) | IAE x+y (s) | p50 solve (µs) | fallbacks |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (preset, key) in [("paper-constant-current", "i"), ("paper-varying-current", "ii")] {
+        let pi = run(preset, "vrp-pi", None)?;
+        let row = |name: &str, m: &RunMetrics| {
+            println!(
+                "| {name} | ({key}) | {:.4} | {:.3} | {:.2} % | {:.3} | {:.2} | {:.3} | {:.2} | {:.2} | {:.0} | {} |",
+                m.chatter_rms_du_ref,
+                m.chatter_max_du_ref,
+                100.0 * m.chatter_jumps_u_ref,
+                m.chatter_rms_dtau_x,
+                m.chatter_rms_dtau_x / pi.chatter_rms_dtau_x,
+                m.chatter_rms_dtau_n,
+                100.0 * m.sat_fraction_surge,
+                m.iae(),
+                m.solve_times.map_or(0.0, |t| t.p50),
+                m.fallbacks
+            )
+        };
+        row("VRP-PI", &pi);
+        for spec in &specs {
+            let (spec, dump) = match spec.split_once(",dump=") {
+                Some((a, b)) => (a, Some(format!("{b}-{key}.csv"))),
+                None => (spec.as_str(), None),
+            };
+            let s = parse(spec)?;
+            row(spec, &run_dump(preset, "lnmpc", Some(&s), dump.as_deref())?);
+        }
+    }
+    Ok(())
+}
