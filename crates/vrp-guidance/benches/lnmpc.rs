@@ -83,7 +83,7 @@ fn per_step_harness(tr: &Trajectory) {
                 chi0: *chi0,
                 psid_dot: &psid,
                 params: tr.params,
-                prev_input: None,
+                prev_inputs: &[],
             };
             let g = if warm {
                 InitialGuess::Shifted
@@ -135,7 +135,7 @@ fn benches(c: &mut Criterion) {
                     chi0: tr.states[i],
                     psid_dot: &psid,
                     params: tr.params,
-                    prev_input: None,
+                    prev_inputs: &[],
                 };
                 let guess = if warm {
                     InitialGuess::Shifted
@@ -154,7 +154,7 @@ fn benches(c: &mut Criterion) {
         chi0: tr.states[100],
         psid_dot: &psid,
         params: tr.params,
-        prev_input: None,
+        prev_inputs: &[],
     };
     let mut solver = LnmpcSolver::new(settings(SolverMode::Rti)).unwrap();
     solver.solve(&prob, InitialGuess::Auxiliary).unwrap();

@@ -7,8 +7,8 @@
 //! cargo run --release -p vrp-guidance --example lnmpc_formulations -- 'w=4,eps=0.02' 'w=1,rho0=1e4'
 //! ```
 //!
-//! A candidate is `key=value` pairs: `paper` (Eq. 39), `w` (both increment weights), `wu`, `wr`,
-//! `alpha` (clf_rate), `eps` (clf_tolerance), `sigma` (clf_margin), `rho0` (clf_slack_weight), `dev` (cost_form = deviation), `term` (terminal_diag, all three); a trailing `,dump=PATH` writes the time series to `PATH-i.csv`, `PATH-ii.csv`. Without arguments the
+//! A candidate is `key=value` pairs: `paper` (Eq. 39), `w` (both increment weights), `wu`, `wr`, `a2`, `a2u`, `a2r` (increment2_weight),
+//! `alpha` (clf_rate), `eps` (clf_tolerance), `sigma` (clf_margin), `rho0` (clf_slack_weight), `dev` (cost_form = deviation), `term` (terminal_diag, all three), `qxy` (q_diag of x_e and y_e); a trailing `,dump=PATH` writes the time series to `PATH-i.csv`, `PATH-ii.csv`. Without arguments the
 //! default (smooth) settings and the paper's run.
 
 use std::error::Error;
@@ -28,12 +28,20 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
             "w" => s.increment_weight = [num()?; 2],
             "wu" => s.increment_weight[0] = num()?,
             "wr" => s.increment_weight[1] = num()?,
+            "a2" => s.increment2_weight = [num()?; 2],
+            "a2u" => s.increment2_weight[0] = num()?,
+            "a2r" => s.increment2_weight[1] = num()?,
             "alpha" => s.clf_rate = num()?,
             "eps" => s.clf_tolerance = num()?,
             "sigma" => s.clf_margin = num()?,
             "rho0" => s.clf_slack_weight = Some(num()?),
             "dev" => s.cost_form = vrp_guidance::solver::CostForm::Deviation,
             "term" => s.terminal_diag = Some([num()?; 3]),
+            "qxy" => {
+                let q = num()?;
+                s.q_diag[0] = q;
+                s.q_diag[1] = q;
+            }
             _ => return Err(format!("unknown key '{k}'").into()),
         }
     }

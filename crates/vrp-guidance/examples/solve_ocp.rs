@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         chi0,
         psid_dot: &psid_dot,
         params,
-        prev_input: None,
+        prev_inputs: &[],
     };
     let out = solver.solve(&problem, InitialGuess::Auxiliary)?;
     let [u0, r0] = out.first_input;

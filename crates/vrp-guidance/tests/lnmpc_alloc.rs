@@ -37,7 +37,7 @@ fn solve_and_guidance_step_do_not_allocate() {
         chi0: chi,
         psid_dot: &psid,
         params: OcpParams::default(),
-        prev_input: None,
+        prev_inputs: &[],
     };
     solver.solve(&warm, InitialGuess::Auxiliary).unwrap();
     let before = ALLOCS.load(Ordering::Relaxed);
@@ -46,7 +46,7 @@ fn solve_and_guidance_step_do_not_allocate() {
             chi0: chi,
             psid_dot: &psid,
             params: OcpParams::default(),
-            prev_input: None,
+            prev_inputs: &[],
         };
         let g = if k == 0 {
             InitialGuess::Auxiliary

@@ -96,7 +96,7 @@ fn converged_mode_matches_ipopt_on_every_case() {
                 chi0,
                 psid_dot: &psid,
                 params,
-                prev_input: None,
+                prev_inputs: &[],
             };
             let out = solver.solve(&prob, InitialGuess::Auxiliary).unwrap();
             max_it = max_it.max(out.iterations);

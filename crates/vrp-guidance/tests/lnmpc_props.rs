@@ -38,7 +38,7 @@ proptest! {
         let psid_v = vec![psid; n];
         let guess: Vec<[f64; 2]> = guess_seed.iter().take(n).map(|&(a, b)| [a, b]).collect();
         let mut solver = LnmpcSolver::new(settings).unwrap();
-        let prob = OcpProblem { chi0: [x, y, psi], psid_dot: &psid_v, params, prev_input: None };
+        let prob = OcpProblem { chi0: [x, y, psi], psid_dot: &psid_v, params, prev_inputs: &[] };
         let g = if use_guess { InitialGuess::Given(&guess) } else { InitialGuess::Auxiliary };
         for _ in 0..2 {
             let out = solver.solve(&prob, g).unwrap();
@@ -61,7 +61,7 @@ proptest! {
     fn bad_input_is_an_error_not_a_panic(x in prop::num::f64::ANY, w in prop::num::f64::ANY) {
         let mut solver = LnmpcSolver::new(LnmpcSettings { horizon_steps: 5, ..LnmpcSettings::paper() }).unwrap();
         let psid = vec![w; 5];
-        let prob = OcpProblem { chi0: [x, 1.0, 0.0], psid_dot: &psid, params: OcpParams::default(), prev_input: None };
+        let prob = OcpProblem { chi0: [x, 1.0, 0.0], psid_dot: &psid, params: OcpParams::default(), prev_inputs: &[] };
         let r = solver.solve(&prob, InitialGuess::Auxiliary);
         if x.is_finite() && w.is_finite() {
             prop_assert!(r.is_ok());

@@ -28,6 +28,8 @@ pub struct OcpSettingsInput {
     pub formulation: Option<Formulation>,
     /// Input-rate weights (smooth formulation).
     pub increment_weight: Option<[f64; 2]>,
+    /// Input-acceleration weights (smooth formulation).
+    pub increment2_weight: Option<[f64; 2]>,
     /// α of the relaxed stage-0 CLF bound (smooth formulation), 1/s.
     pub clf_rate: Option<f64>,
     /// ε of the relaxed stage-0 CLF bound (smooth formulation), m²/s.
@@ -100,10 +102,11 @@ pub struct OcpInput {
     /// ψ̇_d (rad/s). Default 0.
     #[serde(default)]
     pub psid_dot: Option<PsidInput>,
-    /// The previously applied input `[u, r]` (m/s, rad/s), the same for every state: the smooth
-    /// formulation's `v_prev`. Default none.
+    /// The inputs `[u, r]` (m/s, rad/s) applied over the previous guidance periods, most recent
+    /// first (at most 2 used), the same for every state: the smooth formulation's `v₋₁, v₋₂`.
+    /// Default none.
     #[serde(default)]
-    pub prev_input: Option<[f64; 2]>,
+    pub prev_inputs: Vec<[f64; 2]>,
     /// States `[x_e, y_e, ψ_e]`.
     pub states: Vec<[f64; 3]>,
 }
@@ -142,6 +145,7 @@ impl OcpSettingsInput {
         let settings = LnmpcSettings {
             formulation: s.formulation.unwrap_or(Formulation::Paper),
             increment_weight: s.increment_weight.unwrap_or(d.increment_weight),
+            increment2_weight: s.increment2_weight.unwrap_or(d.increment2_weight),
             clf_rate: s.clf_rate.unwrap_or(d.clf_rate),
             clf_tolerance: s.clf_tolerance.unwrap_or(d.clf_tolerance),
             clf_slack_weight: s.clf_slack_weight,
@@ -189,6 +193,7 @@ impl OcpSettingsInput {
         Self {
             formulation: Some(settings.formulation),
             increment_weight: Some(settings.increment_weight),
+            increment2_weight: Some(settings.increment2_weight),
             clf_rate: Some(settings.clf_rate),
             clf_tolerance: Some(settings.clf_tolerance),
             clf_slack_weight: settings.clf_slack_weight,
@@ -240,7 +245,7 @@ pub fn solve_all(input: &OcpInput) -> Result<Vec<OcpSolution>> {
             chi0: *chi0,
             psid_dot: &psid,
             params,
-            prev_input: input.prev_input,
+            prev_inputs: &input.prev_inputs,
         };
         let o = solver
             .solve(&prob, InitialGuess::Auxiliary)

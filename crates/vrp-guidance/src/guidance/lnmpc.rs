@@ -57,8 +57,10 @@ pub struct LnmpcGuidance {
     report: GuidanceReport,
     last: Option<SolveOutcome>,
     has_prediction: bool,
-    /// The command applied over the last guidance period (the smooth formulation's `v_prev`).
-    prev_input: Option<[f64; 2]>,
+    /// The commands applied over the last two guidance periods, most recent first (the smooth
+    /// formulation's `v₋₁`, `v₋₂`); `prev_len` of them are valid.
+    prev_inputs: [[f64; 2]; 2],
+    prev_len: usize,
 }
 
 impl LnmpcGuidance {
@@ -73,7 +75,8 @@ impl LnmpcGuidance {
             report: GuidanceReport::default(),
             last: None,
             has_prediction: false,
-            prev_input: None,
+            prev_inputs: [[0.0; 2]; 2],
+            prev_len: 0,
         })
     }
 
@@ -111,7 +114,7 @@ impl Guidance for LnmpcGuidance {
         self.report = GuidanceReport::default();
         self.last = None;
         self.has_prediction = false;
-        self.prev_input = None;
+        self.prev_len = 0;
     }
 
     fn step(&mut self, ctx: &GuidanceContext<'_>) -> GuidanceCommand {
@@ -128,7 +131,7 @@ impl Guidance for LnmpcGuidance {
                 input_box: bx,
                 gains: self.gains,
             },
-            prev_input: self.prev_input,
+            prev_inputs: &self.prev_inputs[..self.prev_len],
         };
         let guess = if self.solver.settings().warm_start {
             InitialGuess::Shifted
@@ -182,7 +185,8 @@ impl Guidance for LnmpcGuidance {
                 fallback
             }
         };
-        self.prev_input = Some([cmd.u_ref, cmd.r_ref]);
+        self.prev_inputs = [[cmd.u_ref, cmd.r_ref], self.prev_inputs[0]];
+        self.prev_len = (self.prev_len + 1).min(2);
         cmd
     }
 

@@ -152,6 +152,11 @@ pub struct LnmpcSettings {
     /// `∫ v̇ᵀ W v̇ dt` of the piecewise-constant inputs; units s²·(cost)/(input unit)². Each ≥ 0.
     /// Default [2, 2] (chosen by the measurements of `docs/solver.md`).
     pub increment_weight: [f64; 2],
+    /// Smooth formulation only: weights `[w_u, w_r]` of the input-acceleration penalty
+    /// `Σ_k ‖v_k − 2v_{k−1} + v_{k−2}‖²_{W₂} / δ³` (`∫ v̈ᵀ W₂ v̈ dt`; `v_{−1}, v_{−2}` the applied inputs),
+    /// each ≥ 0. It smooths the kinks of the command, to which an inner loop that feeds the
+    /// reference's derivative forward (the NASMC, Eq. 66) answers with force steps. Default [0, 0].
+    pub increment2_weight: [f64; 2],
     /// Smooth formulation only: decrease rate α (1/s) of the relaxed stage-0 CLF bound
     /// `max(V̇₁(h), −α V₁ + ε)`, ≥ 0. Default 0.
     pub clf_rate: f64,
@@ -229,6 +234,7 @@ impl Default for LnmpcSettings {
         Self {
             formulation: Formulation::Smooth,
             increment_weight: [2.0, 2.0],
+            increment2_weight: [0.0, 0.0],
             clf_rate: 0.0,
             clf_tolerance: 0.0,
             clf_margin: 0.0,
@@ -289,6 +295,9 @@ impl LnmpcSettings {
         }
         for (i, w) in self.increment_weight.iter().enumerate() {
             ConfigError::require_in_range(&f(&format!("increment_weight[{i}]")), *w, 0.0, 1e12)?;
+        }
+        for (i, w) in self.increment2_weight.iter().enumerate() {
+            ConfigError::require_in_range(&f(&format!("increment2_weight[{i}]")), *w, 0.0, 1e12)?;
         }
         ConfigError::require_in_range_unit(&f("clf_rate"), self.clf_rate, 0.0, 1e3, "1/s")?;
         ConfigError::require_in_range_unit(
@@ -362,7 +371,7 @@ pub enum OcpError {
     #[error("initial state {0:?} is not finite")]
     NonFiniteState([f64; 3]),
     /// The previous input (smooth formulation's increment penalty) is not finite.
-    #[error("prev_input {0:?} is not finite")]
+    #[error("prev_inputs: {0:?} is not finite")]
     NonFinitePrevInput([f64; 2]),
     /// The ψ̇_d slice has the wrong length or a non-finite entry.
     #[error("psid_dot: expected {expected} finite values (one per stage), got {got}")]

@@ -53,9 +53,11 @@ pub struct OcpProblem<'a> {
     pub psid_dot: &'a [f64],
     /// The other problem data.
     pub params: OcpParams,
-    /// The input `[u, r]` applied over the previous guidance period, if any: the smooth formulation
-    /// penalises `v₀ − v_prev` ([`super::LnmpcSettings::increment_weight`]); ignored by the paper's.
-    pub prev_input: Option<[f64; 2]>,
+    /// The inputs `[u, r]` applied over the previous guidance periods, **most recent first**
+    /// (`v₋₁, v₋₂`; more are ignored, fewer are allowed, e.g. none at the first step): the smooth
+    /// formulation's input-rate terms reach back to them ([`super::LnmpcSettings::increment_weight`],
+    /// [`super::LnmpcSettings::increment2_weight`]); the paper's formulation ignores them.
+    pub prev_inputs: &'a [[f64; 2]],
 }
 
 impl OcpProblem<'_> {
@@ -64,9 +66,9 @@ impl OcpProblem<'_> {
         if !self.chi0.iter().all(|v| v.is_finite()) {
             return Err(OcpError::NonFiniteState(self.chi0));
         }
-        if let Some(v) = self.prev_input {
+        for v in self.prev_inputs.iter().take(2) {
             if !(v[0].is_finite() && v[1].is_finite()) {
-                return Err(OcpError::NonFinitePrevInput(v));
+                return Err(OcpError::NonFinitePrevInput(*v));
             }
         }
         if self.psid_dot.len() != n || !self.psid_dot.iter().all(|v| v.is_finite()) {
@@ -296,6 +298,9 @@ pub struct Objective {
     pub formulation: Formulation,
     /// Input-rate weights `W` (zeros in the paper formulation): the cost has `‖v_k − v_{k−1}‖²_W / δ`.
     pub inc: [f64; 2],
+    /// Input-acceleration weights `W₂` (zeros in the paper formulation): the cost has
+    /// `‖v_k − 2v_{k−1} + v_{k−2}‖²_{W₂} / δ³`.
+    pub inc2: [f64; 2],
     /// Relaxed stage-0 bound `(α, ε, σ)` (smooth formulation), `None` for the paper's `a·h`.
     pub relax: Option<(f64, f64, f64)>,
     /// Stage-0 CLF softened with `δ·ρ₀·max(0, a·v₀ − b)²` instead of imposed (smooth formulation with
@@ -319,6 +324,10 @@ impl Objective {
             inc: match s.formulation {
                 Formulation::Paper => [0.0; 2],
                 Formulation::Smooth => s.increment_weight,
+            },
+            inc2: match s.formulation {
+                Formulation::Paper => [0.0; 2],
+                Formulation::Smooth => s.increment2_weight,
             },
             relax: match s.formulation {
                 Formulation::Paper => None,
@@ -345,30 +354,16 @@ impl Objective {
         self.clf != ClfMode::Off && self.soft0.is_none()
     }
 
-    /// The input-rate term of stage k, `‖v_k − v_{k−1}‖²_W / δ` (none at k = 0 without a previous input).
+    /// The input of stage `k − back` (`back` ∈ {1, 2}): from `u` for `k ≥ back`, else the applied
+    /// input `prev[back − k − 1]` if given.
     #[inline]
-    fn increment_cost(&self, k: usize, u: &[f64], prev: Option<[f64; 2]>) -> f64 {
-        match self.increment_prev(k, u, prev) {
-            Some(pv) => {
-                let (du, dr) = (u[2 * k] - pv[0], u[2 * k + 1] - pv[1]);
-                (self.inc[0] * du * du + self.inc[1] * dr * dr) / self.dt
-            }
-            None => 0.0,
-        }
-    }
-
-    /// `v_{k−1}` of the input-rate term (None: no term at stage k).
-    #[inline]
-    fn increment_prev(&self, k: usize, u: &[f64], prev: Option<[f64; 2]>) -> Option<[f64; 2]> {
-        if self.inc == [0.0; 2] {
-            None
-        } else if k == 0 {
-            prev
+    fn input_back(k: usize, back: usize, u: &[f64], prev: &[[f64; 2]]) -> Option<[f64; 2]> {
+        if k >= back {
+            Some([u[2 * (k - back)], u[2 * (k - back) + 1]])
         } else {
-            Some([u[2 * k - 2], u[2 * k - 1]])
+            prev.get(back - k - 1).copied()
         }
     }
-
     /// The softened stage-0 CLF term `δ·ρ₀·max(0, a·v₀ − b)²` and its `v₀` gradient.
     #[inline]
     fn soft_stage0(&self, v: [f64; 2], half: ([f64; 2], f64)) -> (f64, [f64; 2]) {
@@ -439,24 +434,46 @@ impl Objective {
         j + self.terminal(&chi)
     }
 
-    /// The smooth formulation's input-only terms (input rates, softened stage-0 CLF), adding their
-    /// gradient into `grad` when given.
+    /// The smooth formulation's input-only terms (input rates and accelerations, softened stage-0
+    /// CLF), adding their gradient into `grad` when given:
+    /// `Σ_k ‖v_k − v_{k−1}‖²_W / δ + ‖v_k − 2v_{k−1} + v_{k−2}‖²_{W₂} / δ³` over the stages whose
+    /// `v_{k−1}` (and `v_{k−2}`) exist (from the inputs or [`OcpProblem::prev_inputs`]).
     fn extra_terms(&self, u: &[f64], prob: &OcpProblem<'_>, mut grad: Option<&mut [f64]>) -> f64 {
         let mut j = 0.0;
-        if self.inc != [0.0; 2] {
+        let prev = prob.prev_inputs;
+        let (w1, w2) = (self.inc, self.inc2);
+        let (c1, c2) = (1.0 / self.dt, 1.0 / (self.dt * self.dt * self.dt));
+        if w1 != [0.0; 2] || w2 != [0.0; 2] {
             for k in 0..self.n {
-                j += self.increment_cost(k, u, prob.prev_input);
-                if let (Some(g), Some(pv)) = (
-                    grad.as_deref_mut(),
-                    self.increment_prev(k, u, prob.prev_input),
-                ) {
-                    let du = 2.0 * self.inc[0] * (u[2 * k] - pv[0]) / self.dt;
-                    let dr = 2.0 * self.inc[1] * (u[2 * k + 1] - pv[1]) / self.dt;
-                    g[2 * k] += du;
-                    g[2 * k + 1] += dr;
-                    if k >= 1 {
-                        g[2 * k - 2] -= du;
-                        g[2 * k - 1] -= dr;
+                let v = [u[2 * k], u[2 * k + 1]];
+                let p1 = Self::input_back(k, 1, u, prev);
+                if let Some(p1) = p1 {
+                    for i in 0..2 {
+                        let d = v[i] - p1[i];
+                        j += c1 * w1[i] * d * d;
+                        if let Some(g) = grad.as_deref_mut() {
+                            let gd = 2.0 * c1 * w1[i] * d;
+                            g[2 * k + i] += gd;
+                            if k >= 1 {
+                                g[2 * (k - 1) + i] -= gd;
+                            }
+                        }
+                    }
+                    if let Some(p2) = Self::input_back(k, 2, u, prev) {
+                        for i in 0..2 {
+                            let d = v[i] - 2.0 * p1[i] + p2[i];
+                            j += c2 * w2[i] * d * d;
+                            if let Some(g) = grad.as_deref_mut() {
+                                let gd = 2.0 * c2 * w2[i] * d;
+                                g[2 * k + i] += gd;
+                                if k >= 1 {
+                                    g[2 * (k - 1) + i] -= 2.0 * gd;
+                                }
+                                if k >= 2 {
+                                    g[2 * (k - 2) + i] += gd;
+                                }
+                            }
+                        }
                     }
                 }
             }
@@ -553,7 +570,7 @@ mod tests {
             chi0: [3.0, -2.0, 0.7],
             psid_dot: psid,
             params: OcpParams::default(),
-            prev_input: None,
+            prev_inputs: &[],
         }
     }
 
@@ -568,18 +585,20 @@ mod tests {
         let smooth = |slack: Option<f64>| LnmpcSettings {
             formulation: Formulation::Smooth,
             increment_weight: [0.7, 3.0],
+            increment2_weight: [0.05, 0.2],
             clf_rate: 0.3,
             clf_tolerance: 0.01,
             clf_slack_weight: slack,
             ..LnmpcSettings::default()
         };
         let variants = [
-            (LnmpcSettings::paper(), None),
-            (smooth(None), None),
-            (smooth(None), Some([0.4, -0.05])),
-            (smooth(Some(50.0)), Some([0.9, 0.1])),
+            (LnmpcSettings::paper(), vec![]),
+            (smooth(None), vec![]),
+            (smooth(None), vec![[0.4, -0.05]]),
+            (smooth(None), vec![[0.4, -0.05], [0.2, 0.1]]),
+            (smooth(Some(50.0)), vec![[0.9, 0.1]]),
         ];
-        for (base, prev) in variants {
+        for (base, prev) in &variants {
             for form in [CostForm::Paper, CostForm::Deviation] {
                 for clf in [ClfMode::First, ClfMode::All, ClfMode::Off] {
                     let s = LnmpcSettings {
@@ -592,7 +611,7 @@ mod tests {
                     };
                     let obj = Objective::new(&s);
                     let mut prob = problem(&psid);
-                    prob.prev_input = prev;
+                    prob.prev_inputs = prev;
                     let u: Vec<f64> = (0..2 * n)
                         .map(|i| {
                             if i % 2 == 0 {
@@ -633,14 +652,16 @@ mod tests {
         let n = 6;
         let psid = vec![0.02; n];
         let mut prob = problem(&psid);
-        prob.prev_input = Some([0.3, 0.05]);
+        let prev = [[0.3, 0.05], [0.25, -0.02]];
+        prob.prev_inputs = &prev;
         let u: Vec<f64> = (0..2 * n)
             .map(|i| if i % 2 == 0 { 0.1 * i as f64 } else { -0.02 * i as f64 })
             .collect();
-        let (w, rho0) = ([0.7, 3.0], 40.0);
+        let (w, w2, rho0) = ([0.7, 3.0], [0.05, 0.2], 40.0);
         let smooth = LnmpcSettings {
             horizon_steps: n,
             increment_weight: w,
+            increment2_weight: w2,
             clf_slack_weight: Some(rho0),
             ..LnmpcSettings::default()
         };
@@ -653,11 +674,15 @@ mod tests {
             - Objective::new(&paper).cost(&u, &prob, &mut st);
         let dt = smooth.dt;
         let mut expect = 0.0;
-        let mut prev = prob.prev_input.unwrap();
-        for k in 0..n {
-            let (du, dr) = (u[2 * k] - prev[0], u[2 * k + 1] - prev[1]);
-            expect += (w[0] * du * du + w[1] * dr * dr) / dt;
-            prev = [u[2 * k], u[2 * k + 1]];
+        // The whole input sequence with the two applied inputs in front: v₋₂, v₋₁, v₀, …
+        let mut seq = vec![prev[1], prev[0]];
+        seq.extend((0..n).map(|k| [u[2 * k], u[2 * k + 1]]));
+        for k in 2..seq.len() {
+            for i in 0..2 {
+                let d1 = seq[k][i] - seq[k - 1][i];
+                let d2 = seq[k][i] - 2.0 * seq[k - 1][i] + seq[k - 2][i];
+                expect += w[i] * d1 * d1 / dt + w2[i] * d2 * d2 / dt.powi(3);
+            }
         }
         let (a, b) = clf_halfplane_relaxed(&prob.chi0, &prob.params, 0.0, 0.0, 0.0);
         let g0 = a[0] * u[0] + a[1] * u[1] - b;
@@ -666,6 +691,7 @@ mod tests {
         // And with zero weights the smooth objective is the paper's (no term at all).
         let zero = LnmpcSettings {
             increment_weight: [0.0; 2],
+            increment2_weight: [0.0; 2],
             clf_slack_weight: None,
             ..smooth
         };
@@ -678,7 +704,7 @@ mod tests {
     fn relaxed_bound_is_the_documented_max() {
         // b of the relaxed half-plane against V̇₁ written out from model (36) by hand.
         let p = OcpParams::default();
-        for chi in [[1.0, -2.0, 0.4], [0.01, 0.003, 0.8], [-5.0, 7.0, -1.2]] {
+        for chi in [[1.0f64, -2.0, 0.4], [0.01, 0.003, 0.8], [-5.0, 7.0, -1.2]] {
             let (x, y, psi) = (chi[0], chi[1], chi[2]);
             let vdot = |u: f64, r: f64| x * (p.ud * psi.cos() - u) + y * (p.ud * psi.sin() - p.ex * r);
             let (uh, rh) = p.gains.clipped(x, y, psi, p.ud, p.ex, &p.input_box);

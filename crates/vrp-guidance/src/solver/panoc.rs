@@ -85,7 +85,7 @@ pub struct LnmpcSolver {
     sens: Vec<[f64; 15]>,
     // Gauss–Newton direction: free-input basis per stage and the Riccati feedback `w = K δχ + k`.
     gn_basis: Vec<FreeBasis>,
-    gn_gain: Vec<[[f64; 5]; 2]>,
+    gn_gain: Vec<[[f64; 7]; 2]>,
     gn_ff: Vec<[f64; 2]>,
     // The solution.
     sol: Vec<[f64; 2]>,
@@ -125,7 +125,7 @@ impl LnmpcSolver {
             states_bar: vec![[0.0; 3]; n + 1],
             sens: vec![[0.0; 15]; n],
             gn_basis: vec![FreeBasis::default(); n],
-            gn_gain: vec![[[0.0; 5]; 2]; n],
+            gn_gain: vec![[[0.0; 7]; 2]; n],
             gn_ff: vec![[0.0; 2]; n],
             sol: vec![[0.0; 2]; n],
             sol_states: vec![[0.0; 3]; n + 1],
@@ -685,12 +685,12 @@ impl LnmpcSolver {
             }
             self.gn_basis[k] = fb;
         }
-        // 2. Backward Riccati recursion on the reduced inputs w_k, on the state augmented by the
-        //    previous input, z_k = [χ_k, v_{k−1}] (NZ = 5), so that the input-rate term of the smooth
-        //    formulation, ‖v_k − v_{k−1}‖²_W/δ, is a stage cost of (z_k, v_k): z_{k+1} = [F(χ_k, v_k), v_k],
-        //    δz_0 = 0 (χ̂ and the previously applied input are data). With W = 0 the v_{k−1} rows and
-        //    columns stay zero and the recursion is the plain one on χ.
-        const NZ: usize = 5;
+        // 2. Backward Riccati recursion on the reduced inputs w_k, on the state augmented by the two
+        //    previous inputs, z_k = [χ_k, v_{k−1}, v_{k−2}] (NZ = 7), so that the input-rate and
+        //    -acceleration terms of the smooth formulation are stage costs of (z_k, v_k):
+        //    z_{k+1} = [F(χ_k, v_k), v_k, v_{k−1}], δz_0 = 0 (χ̂ and the applied inputs are data). With
+        //    W = W₂ = 0 the added rows and columns stay zero and the recursion is the plain one on χ.
+        const NZ: usize = 7;
         let xn = self.states[n];
         let mut pm = [[0.0; NZ]; NZ];
         let mut pv = [0.0; NZ];
@@ -698,7 +698,7 @@ impl LnmpcSolver {
             pm[i][i] = 2.0 * o.p[i];
             pv[i] = 2.0 * o.p[i] * xn[i];
         }
-        let inc_on = o.inc != [0.0; 2];
+        let inc_on = o.inc != [0.0; 2] || o.inc2 != [0.0; 2];
         for k in (0..n).rev() {
             let s = &self.sens[k];
             let mut a = [[0.0; NZ]; NZ];
@@ -711,6 +711,8 @@ impl LnmpcSolver {
             }
             bm[3][0] = 1.0;
             bm[4][1] = 1.0;
+            a[5][3] = 1.0;
+            a[6][4] = 1.0;
             let x = self.states[k];
             let v = [self.u[2 * k], self.u[2 * k + 1]];
             let vr = o.vref(prob.psid_dot[k], p);
@@ -729,20 +731,40 @@ impl LnmpcSolver {
                 r[i] = 2.0 * o.dt * o.r[i] * (v[i] - vr[i]);
             }
             if inc_on {
-                let prev = if k == 0 {
-                    prob.prev_input
-                } else {
-                    Some([self.u[2 * k - 2], self.u[2 * k - 1]])
+                // Input rate (v − p₁) and acceleration (v − 2p₁ + p₂), p₁ = v_{k−1}, p₂ = v_{k−2}
+                // (rows 3–4 and 5–6 of z), where those inputs exist.
+                let back = |b: usize| {
+                    if k >= b {
+                        Some([self.u[2 * (k - b)], self.u[2 * (k - b) + 1]])
+                    } else {
+                        prob.prev_inputs.get(b - k - 1).copied()
+                    }
                 };
-                if let Some(pr) = prev {
+                if let Some(p1) = back(1) {
                     for i in 0..2 {
-                        let w = 2.0 * o.inc[i] / o.dt;
-                        let d = w * (v[i] - pr[i]);
-                        hvv[i][i] += w;
-                        hxx[3 + i][3 + i] += w;
-                        hvx[i][3 + i] -= w;
+                        let c = 2.0 * o.inc[i] / o.dt;
+                        let d = c * (v[i] - p1[i]);
+                        hvv[i][i] += c;
+                        hxx[3 + i][3 + i] += c;
+                        hvx[i][3 + i] -= c;
                         r[i] += d;
                         q[3 + i] -= d;
+                    }
+                    if let Some(p2) = back(2) {
+                        for i in 0..2 {
+                            let c = 2.0 * o.inc2[i] / (o.dt * o.dt * o.dt);
+                            let d = c * (v[i] - 2.0 * p1[i] + p2[i]);
+                            hvv[i][i] += c;
+                            hvx[i][3 + i] -= 2.0 * c;
+                            hvx[i][5 + i] += c;
+                            hxx[3 + i][3 + i] += 4.0 * c;
+                            hxx[3 + i][5 + i] -= 2.0 * c;
+                            hxx[5 + i][3 + i] -= 2.0 * c;
+                            hxx[5 + i][5 + i] += c;
+                            r[i] += d;
+                            q[3 + i] -= 2.0 * d;
+                            q[5 + i] += d;
+                        }
                     }
                 }
             }
@@ -887,7 +909,7 @@ impl LnmpcSolver {
                 }
             }
         }
-        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
+        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv, δz_{3..5}].
         let mut dz = [0.0; NZ];
         for k in 0..n {
             let fb = self.gn_basis[k];
@@ -917,6 +939,8 @@ impl LnmpcSolver {
             }
             nz[3] = dv[0];
             nz[4] = dv[1];
+            nz[5] = dz[3];
+            nz[6] = dz[4];
             dz = nz;
         }
         true
@@ -958,7 +982,7 @@ mod tests {
                     terminal_diag: Some([1.0, 2.0, 3.0]),
                     ..LnmpcSettings::paper()
                 },
-                None,
+                vec![],
             ),
             (
                 LnmpcSettings {
@@ -966,29 +990,31 @@ mod tests {
                     clf: ClfMode::Off,
                     terminal_diag: Some([1.0, 2.0, 3.0]),
                     increment_weight: [0.8, 3.0],
+                    increment2_weight: [0.02, 0.1],
                     ..LnmpcSettings::default()
                 },
-                Some([0.45, 0.03]),
+                vec![[0.45, 0.03], [0.4, 0.05]],
             ),
             (
                 LnmpcSettings {
                     horizon_steps: n,
                     clf: ClfMode::First,
                     increment_weight: [0.5, 0.2],
+                    increment2_weight: [0.01, 0.0],
                     clf_slack_weight: Some(30.0),
                     ..LnmpcSettings::default()
                 },
-                None,
+                vec![[0.6, -0.1]],
             ),
         ];
-        for (settings, prev) in cases {
+        for (settings, prev) in &cases {
             let mut solver = LnmpcSolver::new(settings.clone()).unwrap();
             let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.002 * k as f64).collect();
             let prob = OcpProblem {
                 chi0: [2.0, -1.5, 0.4],
                 psid_dot: &psid,
                 params: OcpParams::default(),
-                prev_input: prev,
+                prev_inputs: &prev,
             };
             let mut rng = Rng::new(11);
             for k in 0..n {
@@ -1056,20 +1082,29 @@ mod tests {
                 hess[(2 * k, 2 * k)] += 2.0 * obj.dt * obj.r[0];
                 hess[(2 * k + 1, 2 * k + 1)] += 2.0 * obj.dt * obj.r[1];
             }
-            // Input rates: row k of D is e_k − e_{k−1} per input component (only e_0 at k = 0, and
-            // no row at k = 0 without a previous input).
-            let inc = settings.increment_weight;
-            for k in 0..n {
-                if k == 0 && prev.is_none() {
-                    continue;
-                }
-                for c in 0..2 {
-                    let mut row = DVector::<f64>::zeros(m);
-                    row[2 * k + c] = 1.0;
-                    if k >= 1 {
-                        row[2 * k - 2 + c] = -1.0;
+            // Input rates and accelerations: rows of the difference operators D₁ (e_k − e_{k−1}) and
+            // D₂ (e_k − 2e_{k−1} + e_{k−2}) per input component, the entries of applied inputs
+            // (index < 0) dropped, and no row where an applied input it needs is not given.
+            if settings.formulation == crate::solver::Formulation::Smooth {
+                let (w1, w2) = (settings.increment_weight, settings.increment2_weight);
+                for k in 0..n as i64 {
+                    for c in 0..2 {
+                        for (coefs, w, pw) in
+                            [(&[1.0, -1.0][..], w1[c], 1), (&[1.0, -2.0, 1.0][..], w2[c], 3)]
+                        {
+                            if k + 1 < coefs.len() as i64 - prev.len() as i64 {
+                                continue;
+                            }
+                            let mut row = DVector::<f64>::zeros(m);
+                            for (b, cf) in coefs.iter().enumerate() {
+                                let kk = k - b as i64;
+                                if kk >= 0 {
+                                    row[2 * kk as usize + c] = *cf;
+                                }
+                            }
+                            hess += (2.0 * w / obj.dt.powi(pw)) * &row * row.transpose();
+                        }
                     }
-                    hess += (2.0 * inc[c] / obj.dt) * &row * row.transpose();
                 }
             }
             if let Some(rho0) = settings.clf_slack_weight {
