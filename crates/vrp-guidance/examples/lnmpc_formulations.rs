@@ -4,12 +4,20 @@
 //!
 //! ```sh
 //! cargo run --release -p vrp-guidance --example lnmpc_formulations
-//! cargo run --release -p vrp-guidance --example lnmpc_formulations -- 'w=4,eps=0.02' 'w=1,rho0=1e4'
+//! cargo run --release -p vrp-guidance --example lnmpc_formulations -- paper 'wu=10,wr=1' 'w=1,qxy=5'
 //! ```
 //!
-//! A candidate is `key=value` pairs: `paper` (Eq. 39), `w` (both increment weights), `wu`, `wr`, `a2`, `a2u`, `a2r` (increment2_weight),
-//! `alpha` (clf_rate), `eps` (clf_tolerance), `sigma` (clf_margin), `rho0` (clf_slack_weight), `dev` (cost_form = deviation), `term` (terminal_diag, all three), `qxy` (q_diag of x_e and y_e); a trailing `,dump=PATH` writes the time series to `PATH-i.csv`, `PATH-ii.csv`. Without arguments the
-//! default (smooth) settings and the paper's run.
+//! A candidate is a comma-separated list of keys, applied to the default `[guidance.lnmpc]` (the
+//! smooth formulation): `paper` (formulation = paper: Eq. 39), `w=` (both input-rate weights),
+//! `wu=`, `wr=` (one of them), `qxy=` (the x_e, y_e entries of the smooth formulation's Q,
+//! q_diag + added_q_diag), `dev` (cost_form = deviation), `term=` (terminal_diag, all three entries);
+//! a trailing `,dump=PATH` writes the time series to `PATH-i.csv` and `PATH-ii.csv`. Without
+//! arguments: the paper's formulation and the default. Runs both presets (370 s each) per candidate,
+//! about 1.5 s per candidate on one core.
+//!
+//! The candidates measured while choosing the default and dropped (a relaxed or softened stage-0
+//! CLF constraint, an input-acceleration penalty) are in `docs/solver.md` with the commit whose
+//! version of this example has their keys.
 
 use std::error::Error;
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
@@ -28,19 +36,13 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
             "w" => s.increment_weight = [num()?; 2],
             "wu" => s.increment_weight[0] = num()?,
             "wr" => s.increment_weight[1] = num()?,
-            "a2" => s.increment2_weight = [num()?; 2],
-            "a2u" => s.increment2_weight[0] = num()?,
-            "a2r" => s.increment2_weight[1] = num()?,
-            "alpha" => s.clf_rate = num()?,
-            "eps" => s.clf_tolerance = num()?,
-            "sigma" => s.clf_margin = num()?,
-            "rho0" => s.clf_slack_weight = Some(num()?),
             "dev" => s.cost_form = vrp_guidance::solver::CostForm::Deviation,
             "term" => s.terminal_diag = Some([num()?; 3]),
             "qxy" => {
+                // The x_e, y_e entries of the smooth formulation's Q (q_diag + added_q_diag).
                 let q = num()?;
-                s.q_diag[0] = q;
-                s.q_diag[1] = q;
+                s.added_q_diag[0] = q - s.q_diag[0];
+                s.added_q_diag[1] = q - s.q_diag[1];
             }
             _ => return Err(format!("unknown key '{k}'").into()),
         }

@@ -28,14 +28,8 @@ pub struct OcpSettingsInput {
     pub formulation: Option<Formulation>,
     /// Input-rate weights (smooth formulation).
     pub increment_weight: Option<[f64; 2]>,
-    /// Input-acceleration weights (smooth formulation).
-    pub increment2_weight: Option<[f64; 2]>,
-    /// α of the relaxed stage-0 CLF bound (smooth formulation), 1/s.
-    pub clf_rate: Option<f64>,
-    /// ε of the relaxed stage-0 CLF bound (smooth formulation), m²/s.
-    pub clf_tolerance: Option<f64>,
-    /// ρ₀ of the softened stage-0 CLF (smooth formulation, experimental).
-    pub clf_slack_weight: Option<f64>,
+    /// State weight added to `q_diag` (smooth formulation).
+    pub added_q_diag: Option<[f64; 3]>,
     /// `paper` | `deviation`.
     pub cost_form: Option<CostForm>,
     /// `first` | `all` | `off`.
@@ -145,10 +139,7 @@ impl OcpSettingsInput {
         let settings = LnmpcSettings {
             formulation: s.formulation.unwrap_or(Formulation::Paper),
             increment_weight: s.increment_weight.unwrap_or(d.increment_weight),
-            increment2_weight: s.increment2_weight.unwrap_or(d.increment2_weight),
-            clf_rate: s.clf_rate.unwrap_or(d.clf_rate),
-            clf_tolerance: s.clf_tolerance.unwrap_or(d.clf_tolerance),
-            clf_slack_weight: s.clf_slack_weight,
+            added_q_diag: s.added_q_diag.unwrap_or(d.added_q_diag),
             cost_form: s.cost_form.unwrap_or(d.cost_form),
             clf: s.clf.unwrap_or(d.clf),
             horizon_steps: s.horizon_steps.unwrap_or(d.horizon_steps),
@@ -193,10 +184,7 @@ impl OcpSettingsInput {
         Self {
             formulation: Some(settings.formulation),
             increment_weight: Some(settings.increment_weight),
-            increment2_weight: Some(settings.increment2_weight),
-            clf_rate: Some(settings.clf_rate),
-            clf_tolerance: Some(settings.clf_tolerance),
-            clf_slack_weight: settings.clf_slack_weight,
+            added_q_diag: Some(settings.added_q_diag),
             cost_form: Some(settings.cost_form),
             clf: Some(settings.clf),
             horizon_steps: Some(settings.horizon_steps),

@@ -83,12 +83,11 @@ pub enum CostForm {
 pub enum Formulation {
     /// Paper Eq. (39) exactly: the options of the smooth formulation are ignored.
     Paper,
-    /// Eq. (39) with the terms that make the applied input a smooth function of the state
-    /// (`docs/solver.md`, "The smooth formulation"): the input-increment penalty
-    /// [`LnmpcSettings::increment_weight`] against the previously applied input, and the stage-0 CLF
-    /// constraint relaxed to `V̇₁(χ̂, v₀) ≤ max(V̇₁(χ̂, h(χ̂)), −α V₁(χ̂) + ε)` with
-    /// `α` = [`LnmpcSettings::clf_rate`], `ε` = [`LnmpcSettings::clf_tolerance`]. The default of a
-    /// scenario's `[guidance.lnmpc]`.
+    /// Eq. (39) with the same hard CLF constraint (39e) and two more cost terms, which make the
+    /// applied input a smooth function of the state (`docs/solver.md`, "The smooth formulation"):
+    /// the input-rate penalty [`LnmpcSettings::increment_weight`] (reaching back to the previously
+    /// applied input) and the state weight [`LnmpcSettings::added_q_diag`] added to Q. The default
+    /// of a scenario's `[guidance.lnmpc]`.
     #[default]
     Smooth,
 }
@@ -150,20 +149,12 @@ pub struct LnmpcSettings {
     /// Smooth formulation only: weights `[w_u, w_r]` of the input-rate penalty
     /// `Σ_k ‖v_k − v_{k−1}‖²_W / δ` (`v_{−1}` the previously applied input, when there is one), i.e.
     /// `∫ v̇ᵀ W v̇ dt` of the piecewise-constant inputs; units s²·(cost)/(input unit)². Each ≥ 0.
-    /// Default [2, 2] (chosen by the measurements of `docs/solver.md`).
+    /// Default [5, 1] (measured in `docs/solver.md`).
     pub increment_weight: [f64; 2],
-    /// Smooth formulation only: weights `[w_u, w_r]` of the input-acceleration penalty
-    /// `Σ_k ‖v_k − 2v_{k−1} + v_{k−2}‖²_{W₂} / δ³` (`∫ v̈ᵀ W₂ v̈ dt`; `v_{−1}, v_{−2}` the applied inputs),
-    /// each ≥ 0. It smooths the kinks of the command, to which an inner loop that feeds the
-    /// reference's derivative forward (the NASMC, Eq. 66) answers with force steps. Default [0, 0].
-    pub increment2_weight: [f64; 2],
-    /// Smooth formulation only: decrease rate α (1/s) of the relaxed stage-0 CLF bound
-    /// `max(V̇₁(h), −α V₁ + ε)`, ≥ 0. Default 0.
-    pub clf_rate: f64,
-    /// Smooth formulation only: tolerance ε (m²/s) of the relaxed stage-0 CLF bound, ≥ 0: inside the
-    /// band where the error speed's projection on the error is below ε the CLF constraint is not
-    /// imposed, so its direction no longer flips with the sign of a millimetre error. Default 0.
-    pub clf_tolerance: f64,
+    /// Smooth formulation only: added to [`LnmpcSettings::q_diag`] (weights of x_e, y_e, ψ_e), each
+    /// ≥ 0. The input-rate penalty slows the law down; a stiffer tracking weight gives the bandwidth
+    /// back (`docs/solver.md`). Default [45, 45, 0], i.e. Q = diag(50, 50, 8) with the paper's q_diag.
+    pub added_q_diag: [f64; 3],
     /// Cost form. Default `paper`.
     pub cost_form: CostForm,
     /// CLF constraint placement. Default `first`.
@@ -180,18 +171,6 @@ pub struct LnmpcSettings {
     /// Diagonal of the terminal weight P (not δ-weighted), each ≥ 0; none by default (the paper
     /// mentions P and never gives it).
     pub terminal_diag: Option<[f64; 3]>,
-    /// Smooth formulation only: margin σ (in input units, m/s and rad/s alike) of the relaxed stage-0
-    /// CLF bound, ≥ 0: the bound is raised by `σ·‖(x_e, E_x y_e)‖`, so every input within σ of the
-    /// constraint line through `h(χ̂)` is admissible. Default 0.
-    pub clf_margin: f64,
-    /// Smooth formulation only, experimental: impose the stage-0 CLF constraint softly, by the
-    /// penalty `δ·ρ₀·max(0, a·v₀ − b)²` with this ρ₀ (> 0), instead of by the projection. Default none
-    /// (hard). Measured in `docs/solver.md`.
-    #[cfg_attr(
-        feature = "serde",
-        serde(default, skip_serializing_if = "Option::is_none")
-    )]
-    pub clf_slack_weight: Option<f64>,
     /// Penalty weight ρ of the softened CLF constraint at stages k ≥ 1 (`clf = "all"` only), > 0.
     /// Default 1000.
     pub clf_soft_weight: f64,
@@ -233,12 +212,8 @@ impl Default for LnmpcSettings {
     fn default() -> Self {
         Self {
             formulation: Formulation::Smooth,
-            increment_weight: [2.0, 2.0],
-            increment2_weight: [0.0, 0.0],
-            clf_rate: 0.0,
-            clf_tolerance: 0.0,
-            clf_margin: 0.0,
-            clf_slack_weight: None,
+            increment_weight: [5.0, 1.0],
+            added_q_diag: [45.0, 45.0, 0.0],
             cost_form: CostForm::Paper,
             clf: ClfMode::First,
             horizon_steps: 50,
@@ -296,20 +271,8 @@ impl LnmpcSettings {
         for (i, w) in self.increment_weight.iter().enumerate() {
             ConfigError::require_in_range(&f(&format!("increment_weight[{i}]")), *w, 0.0, 1e12)?;
         }
-        for (i, w) in self.increment2_weight.iter().enumerate() {
-            ConfigError::require_in_range(&f(&format!("increment2_weight[{i}]")), *w, 0.0, 1e12)?;
-        }
-        ConfigError::require_in_range_unit(&f("clf_rate"), self.clf_rate, 0.0, 1e3, "1/s")?;
-        ConfigError::require_in_range_unit(
-            &f("clf_tolerance"),
-            self.clf_tolerance,
-            0.0,
-            1e3,
-            "m^2/s",
-        )?;
-        ConfigError::require_in_range(&f("clf_margin"), self.clf_margin, 0.0, 1e3)?;
-        if let Some(w) = self.clf_slack_weight {
-            ConfigError::require_in_range(&f("clf_slack_weight"), w, 1e-12, 1e12)?;
+        for (i, q) in self.added_q_diag.iter().enumerate() {
+            ConfigError::require_in_range(&f(&format!("added_q_diag[{i}]")), *q, 0.0, 1e12)?;
         }
         ConfigError::require_in_range(&f("clf_soft_weight"), self.clf_soft_weight, 1e-12, 1e12)?;
         ConfigError::require_in_range(&f("tolerance"), self.tolerance, 1e-15, 1.0)?;

@@ -211,29 +211,6 @@ pub fn clf_halfplane(chi0: &[f64; 3], p: &OcpParams) -> ([f64; 2], f64) {
     (a, a[0] * uh + a[1] * rh)
 }
 
-/// The stage-0 CLF constraint of the smooth formulation as a half-plane `a·v ≤ b`: the same `a` as
-/// [`clf_halfplane`] and the relaxed bound `V̇₁(χ̂, v) ≤ max(V̇₁(χ̂, h(χ̂)), −α V₁(χ̂) + ε)`, i.e.
-/// `b = max(a·h, −α V₁ + ε − U_d (x_e cos ψ_e + y_e sin ψ_e))` with `V₁ = ½(x_e² + y_e²)` (Eq. 40), since
-/// `V̇₁(χ, v) = U_d (x_e cos ψ_e + y_e sin ψ_e) + a·v` on model (36). With `α = ε = 0` the bound is
-/// `max(V̇₁(h), 0)`, already a relaxation; `h(χ̂)` satisfies it, so the problem stays feasible.
-pub fn clf_halfplane_relaxed(
-    chi0: &[f64; 3],
-    p: &OcpParams,
-    rate: f64,
-    tolerance: f64,
-    margin: f64,
-) -> ([f64; 2], f64) {
-    let (a, b) = clf_halfplane(chi0, p);
-    let (x, y, psi) = (chi0[0], chi0[1], chi0[2]);
-    let (s, c) = psi.sin_cos();
-    let v1 = 0.5 * (x * x + y * y);
-    let na = a[0].hypot(a[1]);
-    (
-        a,
-        b.max(-rate * v1 + tolerance - p.ud * (x * c + y * s)) + margin * na,
-    )
-}
-
 /// Euclidean projection of `v` onto `box ∩ {a·w ≤ b}` (2-D), assuming the set is non-empty.
 ///
 /// If the box projection satisfies the half-plane it is the answer; otherwise the projection lies on
@@ -298,14 +275,6 @@ pub struct Objective {
     pub formulation: Formulation,
     /// Input-rate weights `W` (zeros in the paper formulation): the cost has `‖v_k − v_{k−1}‖²_W / δ`.
     pub inc: [f64; 2],
-    /// Input-acceleration weights `W₂` (zeros in the paper formulation): the cost has
-    /// `‖v_k − 2v_{k−1} + v_{k−2}‖²_{W₂} / δ³`.
-    pub inc2: [f64; 2],
-    /// Relaxed stage-0 bound `(α, ε, σ)` (smooth formulation), `None` for the paper's `a·h`.
-    pub relax: Option<(f64, f64, f64)>,
-    /// Stage-0 CLF softened with `δ·ρ₀·max(0, a·v₀ − b)²` instead of imposed (smooth formulation with
-    /// `clf_slack_weight`); `None`: hard (projection).
-    pub soft0: Option<f64>,
 }
 
 impl Objective {
@@ -314,7 +283,13 @@ impl Objective {
         Self {
             n: s.horizon_steps,
             dt: s.dt,
-            q: s.q_diag,
+            q: match s.formulation {
+                Formulation::Paper => s.q_diag,
+                Formulation::Smooth => {
+                    let (q, a) = (s.q_diag, s.added_q_diag);
+                    [q[0] + a[0], q[1] + a[1], q[2] + a[2]]
+                }
+            },
             r: s.r_diag,
             p: s.terminal_diag.unwrap_or([0.0; 3]),
             form: s.cost_form,
@@ -325,59 +300,16 @@ impl Objective {
                 Formulation::Paper => [0.0; 2],
                 Formulation::Smooth => s.increment_weight,
             },
-            inc2: match s.formulation {
-                Formulation::Paper => [0.0; 2],
-                Formulation::Smooth => s.increment2_weight,
-            },
-            relax: match s.formulation {
-                Formulation::Paper => None,
-                Formulation::Smooth => Some((s.clf_rate, s.clf_tolerance, s.clf_margin)),
-            },
-            soft0: match (s.formulation, s.clf) {
-                (Formulation::Smooth, ClfMode::First | ClfMode::All) => s.clf_slack_weight,
-                _ => None,
-            },
         }
     }
 
-    /// The stage-0 CLF half-plane `a·v₀ ≤ b` of this formulation ([`clf_halfplane`] for the paper's,
-    /// [`clf_halfplane_relaxed`] for the smooth one).
-    pub fn stage0_halfplane(&self, chi0: &[f64; 3], p: &OcpParams) -> ([f64; 2], f64) {
-        match self.relax {
-            None => clf_halfplane(chi0, p),
-            Some((rate, tol, margin)) => clf_halfplane_relaxed(chi0, p, rate, tol, margin),
-        }
-    }
-
-    /// Whether the stage-0 CLF constraint is imposed by the projection (hard).
-    pub fn hard_stage0(&self) -> bool {
-        self.clf != ClfMode::Off && self.soft0.is_none()
-    }
-
-    /// The input of stage `k − back` (`back` ∈ {1, 2}): from `u` for `k ≥ back`, else the applied
-    /// input `prev[back − k − 1]` if given.
+    /// `v_{k−1}`: the input of stage k − 1 for `k ≥ 1`, else the last applied input if given.
     #[inline]
-    fn input_back(k: usize, back: usize, u: &[f64], prev: &[[f64; 2]]) -> Option<[f64; 2]> {
-        if k >= back {
-            Some([u[2 * (k - back)], u[2 * (k - back) + 1]])
+    fn input_before(k: usize, u: &[f64], prev: &[[f64; 2]]) -> Option<[f64; 2]> {
+        if k >= 1 {
+            Some([u[2 * k - 2], u[2 * k - 1]])
         } else {
-            prev.get(back - k - 1).copied()
-        }
-    }
-    /// The softened stage-0 CLF term `δ·ρ₀·max(0, a·v₀ − b)²` and its `v₀` gradient.
-    #[inline]
-    fn soft_stage0(&self, v: [f64; 2], half: ([f64; 2], f64)) -> (f64, [f64; 2]) {
-        match self.soft0 {
-            Some(rho) => {
-                let g = half.0[0] * v[0] + half.0[1] * v[1] - half.1;
-                if g > 0.0 {
-                    let c = 2.0 * self.dt * rho * g;
-                    (self.dt * rho * g * g, [c * half.0[0], c * half.0[1]])
-                } else {
-                    (0.0, [0.0; 2])
-                }
-            }
-            None => (0.0, [0.0; 2]),
+            prev.first().copied()
         }
     }
 
@@ -434,57 +366,29 @@ impl Objective {
         j + self.terminal(&chi)
     }
 
-    /// The smooth formulation's input-only terms (input rates and accelerations, softened stage-0
-    /// CLF), adding their gradient into `grad` when given:
-    /// `Σ_k ‖v_k − v_{k−1}‖²_W / δ + ‖v_k − 2v_{k−1} + v_{k−2}‖²_{W₂} / δ³` over the stages whose
-    /// `v_{k−1}` (and `v_{k−2}`) exist (from the inputs or [`OcpProblem::prev_inputs`]).
+    /// The smooth formulation's input-rate term `Σ_k ‖v_k − v_{k−1}‖²_W / δ` over the stages whose
+    /// `v_{k−1}` exists (from the inputs, or [`OcpProblem::prev_inputs`] at k = 0), adding its
+    /// gradient into `grad` when given.
     fn extra_terms(&self, u: &[f64], prob: &OcpProblem<'_>, mut grad: Option<&mut [f64]>) -> f64 {
+        let w = self.inc;
+        if w == [0.0; 2] {
+            return 0.0;
+        }
         let mut j = 0.0;
-        let prev = prob.prev_inputs;
-        let (w1, w2) = (self.inc, self.inc2);
-        let (c1, c2) = (1.0 / self.dt, 1.0 / (self.dt * self.dt * self.dt));
-        if w1 != [0.0; 2] || w2 != [0.0; 2] {
-            for k in 0..self.n {
-                let v = [u[2 * k], u[2 * k + 1]];
-                let p1 = Self::input_back(k, 1, u, prev);
-                if let Some(p1) = p1 {
-                    for i in 0..2 {
-                        let d = v[i] - p1[i];
-                        j += c1 * w1[i] * d * d;
-                        if let Some(g) = grad.as_deref_mut() {
-                            let gd = 2.0 * c1 * w1[i] * d;
-                            g[2 * k + i] += gd;
-                            if k >= 1 {
-                                g[2 * (k - 1) + i] -= gd;
-                            }
-                        }
-                    }
-                    if let Some(p2) = Self::input_back(k, 2, u, prev) {
-                        for i in 0..2 {
-                            let d = v[i] - 2.0 * p1[i] + p2[i];
-                            j += c2 * w2[i] * d * d;
-                            if let Some(g) = grad.as_deref_mut() {
-                                let gd = 2.0 * c2 * w2[i] * d;
-                                g[2 * k + i] += gd;
-                                if k >= 1 {
-                                    g[2 * (k - 1) + i] -= 2.0 * gd;
-                                }
-                                if k >= 2 {
-                                    g[2 * (k - 2) + i] += gd;
-                                }
-                            }
-                        }
+        for k in 0..self.n {
+            let Some(p1) = Self::input_before(k, u, prob.prev_inputs) else {
+                continue;
+            };
+            for i in 0..2 {
+                let d = u[2 * k + i] - p1[i];
+                j += w[i] * d * d / self.dt;
+                if let Some(g) = grad.as_deref_mut() {
+                    let gd = 2.0 * w[i] * d / self.dt;
+                    g[2 * k + i] += gd;
+                    if k >= 1 {
+                        g[2 * (k - 1) + i] -= gd;
                     }
                 }
-            }
-        }
-        if self.soft0.is_some() {
-            let half = self.stage0_halfplane(&prob.chi0, &prob.params);
-            let (c, dg) = self.soft_stage0([u[0], u[1]], half);
-            j += c;
-            if let Some(g) = grad {
-                g[0] += dg[0];
-                g[1] += dg[1];
             }
         }
         j
@@ -577,26 +481,22 @@ mod tests {
     #[test]
     fn gradient_matches_central_differences_for_every_option() {
         // Independent check of the adjoint: central differences of J itself (error O(h²)), for both
-        // formulations; the smooth one with its input-rate term (with and without a previous input)
-        // and its softened stage-0 CLF, so every term of `extra_terms` is covered.
+        // formulations; the smooth one with its input-rate term with and without an applied input
+        // (a second one is ignored).
         let n = 12;
         let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.001 * k as f64).collect();
         let mut rng = Rng::new(3);
-        let smooth = |slack: Option<f64>| LnmpcSettings {
+        let smooth = LnmpcSettings {
             formulation: Formulation::Smooth,
             increment_weight: [0.7, 3.0],
-            increment2_weight: [0.05, 0.2],
-            clf_rate: 0.3,
-            clf_tolerance: 0.01,
-            clf_slack_weight: slack,
+            added_q_diag: [10.0, 20.0, 1.0],
             ..LnmpcSettings::default()
         };
         let variants = [
             (LnmpcSettings::paper(), vec![]),
-            (smooth(None), vec![]),
-            (smooth(None), vec![[0.4, -0.05]]),
-            (smooth(None), vec![[0.4, -0.05], [0.2, 0.1]]),
-            (smooth(Some(50.0)), vec![[0.9, 0.1]]),
+            (smooth.clone(), vec![]),
+            (smooth.clone(), vec![[0.4, -0.05]]),
+            (smooth, vec![[0.4, -0.05], [0.2, 0.1]]),
         ];
         for (base, prev) in &variants {
             for form in [CostForm::Paper, CostForm::Deviation] {
@@ -647,22 +547,22 @@ mod tests {
 
     #[test]
     fn smooth_terms_are_the_documented_sums() {
-        // The smooth formulation's cost minus the paper's, at the same inputs, is exactly
-        // Σ_k ‖v_k − v_{k−1}‖²_W/δ (v_{−1} = prev) + δρ₀ max(0, a·v₀ − b)², evaluated here by hand.
+        // The smooth formulation's cost minus the paper's, at the same inputs, is exactly the
+        // input-rate sum Σ_k ‖v_k − v_{k−1}‖²_W/δ (v_{−1} the applied input) plus δ·Σ_k χ_kᵀ ΔQ χ_k
+        // over the predicted states, evaluated here by hand.
         let n = 6;
         let psid = vec![0.02; n];
         let mut prob = problem(&psid);
-        let prev = [[0.3, 0.05], [0.25, -0.02]];
+        let prev = [[0.3, 0.05]];
         prob.prev_inputs = &prev;
         let u: Vec<f64> = (0..2 * n)
             .map(|i| if i % 2 == 0 { 0.1 * i as f64 } else { -0.02 * i as f64 })
             .collect();
-        let (w, w2, rho0) = ([0.7, 3.0], [0.05, 0.2], 40.0);
+        let (w, dq) = ([0.7, 3.0], [10.0, 20.0, 1.0]);
         let smooth = LnmpcSettings {
             horizon_steps: n,
             increment_weight: w,
-            increment2_weight: w2,
-            clf_slack_weight: Some(rho0),
+            added_q_diag: dq,
             ..LnmpcSettings::default()
         };
         let paper = LnmpcSettings {
@@ -670,56 +570,30 @@ mod tests {
             ..LnmpcSettings::paper()
         };
         let mut st = vec![[0.0; 3]; n + 1];
-        let diff = Objective::new(&smooth).cost(&u, &prob, &mut st)
-            - Objective::new(&paper).cost(&u, &prob, &mut st);
+        let jp = Objective::new(&paper).cost(&u, &prob, &mut st);
+        let diff = Objective::new(&smooth).cost(&u, &prob, &mut st) - jp;
         let dt = smooth.dt;
         let mut expect = 0.0;
-        // The whole input sequence with the two applied inputs in front: v₋₂, v₋₁, v₀, …
-        let mut seq = vec![prev[1], prev[0]];
+        let mut seq = vec![prev[0]];
         seq.extend((0..n).map(|k| [u[2 * k], u[2 * k + 1]]));
-        for k in 2..seq.len() {
+        for k in 1..seq.len() {
             for i in 0..2 {
-                let d1 = seq[k][i] - seq[k - 1][i];
-                let d2 = seq[k][i] - 2.0 * seq[k - 1][i] + seq[k - 2][i];
-                expect += w[i] * d1 * d1 / dt + w2[i] * d2 * d2 / dt.powi(3);
+                let d = seq[k][i] - seq[k - 1][i];
+                expect += w[i] * d * d / dt;
             }
         }
-        let (a, b) = clf_halfplane_relaxed(&prob.chi0, &prob.params, 0.0, 0.0, 0.0);
-        let g0 = a[0] * u[0] + a[1] * u[1] - b;
-        expect += dt * rho0 * g0.max(0.0).powi(2);
-        assert!((diff - expect).abs() < 1e-12 * (1.0 + expect), "{diff} vs {expect}");
-        // And with zero weights the smooth objective is the paper's (no term at all).
+        // The states do not depend on the formulation (same inputs, same model).
+        for x in &st[..n] {
+            expect += dt * (dq[0] * x[0] * x[0] + dq[1] * x[1] * x[1] + dq[2] * x[2] * x[2]);
+        }
+        assert!((diff - expect).abs() < 1e-10 * (1.0 + expect), "{diff} vs {expect}");
+        // With zero added weights the smooth objective is the paper's, to the bit.
         let zero = LnmpcSettings {
             increment_weight: [0.0; 2],
-            increment2_weight: [0.0; 2],
-            clf_slack_weight: None,
+            added_q_diag: [0.0; 3],
             ..smooth
         };
-        let j0 = Objective::new(&zero).cost(&u, &prob, &mut st);
-        let jp = Objective::new(&paper).cost(&u, &prob, &mut st);
-        assert_eq!(j0, jp);
-    }
-
-    #[test]
-    fn relaxed_bound_is_the_documented_max() {
-        // b of the relaxed half-plane against V̇₁ written out from model (36) by hand.
-        let p = OcpParams::default();
-        for chi in [[1.0f64, -2.0, 0.4], [0.01, 0.003, 0.8], [-5.0, 7.0, -1.2]] {
-            let (x, y, psi) = (chi[0], chi[1], chi[2]);
-            let vdot = |u: f64, r: f64| x * (p.ud * psi.cos() - u) + y * (p.ud * psi.sin() - p.ex * r);
-            let (uh, rh) = p.gains.clipped(x, y, psi, p.ud, p.ex, &p.input_box);
-            let (alpha, eps) = (0.3, 0.02);
-            let sigma = 0.03;
-            let bound = vdot(uh, rh).max(-alpha * 0.5 * (x * x + y * y) + eps)
-                + sigma * x.hypot(p.ex * y);
-            let (a, b) = clf_halfplane_relaxed(&chi, &p, alpha, eps, sigma);
-            // a·v ≤ b ⇔ V̇₁(v) ≤ bound, checked at two inputs on either side.
-            for v in [[0.2, 0.1], [0.9, -0.15]] {
-                let lhs = a[0] * v[0] + a[1] * v[1] - b;
-                let rhs = vdot(v[0], v[1]) - bound;
-                assert!((lhs - rhs).abs() < 1e-12, "{chi:?} {v:?}: {lhs} vs {rhs}");
-            }
-        }
+        assert_eq!(Objective::new(&zero).cost(&u, &prob, &mut st), jp);
     }
 
     #[test]

@@ -14,7 +14,7 @@
 //!
 //! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
 
-use super::ocp::{clf_g, project_stage0, stage_map, Objective, OcpProblem};
+use super::ocp::{clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpProblem};
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
 use crate::ConfigError;
 use std::time::Instant;
@@ -85,7 +85,7 @@ pub struct LnmpcSolver {
     sens: Vec<[f64; 15]>,
     // Gauss–Newton direction: free-input basis per stage and the Riccati feedback `w = K δχ + k`.
     gn_basis: Vec<FreeBasis>,
-    gn_gain: Vec<[[f64; 7]; 2]>,
+    gn_gain: Vec<[[f64; 5]; 2]>,
     gn_ff: Vec<[f64; 2]>,
     // The solution.
     sol: Vec<[f64; 2]>,
@@ -125,7 +125,7 @@ impl LnmpcSolver {
             states_bar: vec![[0.0; 3]; n + 1],
             sens: vec![[0.0; 15]; n],
             gn_basis: vec![FreeBasis::default(); n],
-            gn_gain: vec![[[0.0; 7]; 2]; n],
+            gn_gain: vec![[[0.0; 5]; 2]; n],
             gn_ff: vec![[0.0; 2]; n],
             sol: vec![[0.0; 2]; n],
             sol_states: vec![[0.0; 3]; n + 1],
@@ -179,7 +179,7 @@ impl LnmpcSolver {
 
     fn project(&self, v: &mut [f64], prob: &OcpProblem<'_>, half: ([f64; 2], f64)) {
         let bx = &prob.params.input_box;
-        let w0 = if !self.obj.hard_stage0() {
+        let w0 = if self.obj.clf == ClfMode::Off {
             let (a, b) = bx.clip(v[0], v[1]);
             [a, b]
         } else {
@@ -404,7 +404,7 @@ impl LnmpcSolver {
         let warm = matches!(guess, InitialGuess::Shifted) && self.has_solution;
         self.initial_guess(prob, guess)?;
         self.solves += 1;
-        let half = self.obj.stage0_halfplane(&prob.chi0, &prob.params);
+        let half = clf_halfplane(&prob.chi0, &prob.params);
         let (status, iterations, residual, evals) = self.panoc(prob, half, t0, warm);
         // Publish the solution ubar (feasible by construction) and its predicted states.
         let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
@@ -664,7 +664,7 @@ impl LnmpcSolver {
                 fb.z[fb.m] = [0.0, 1.0];
                 fb.m += 1;
             }
-            if k == 0 && o.hard_stage0() {
+            if k == 0 && o.clf != ClfMode::Off {
                 // Same test as `project_stage0`: the projection lies on the CLF line iff the
                 // box-clipped point violates the half-plane; then only the line direction is free
                 // (none at a vertex of line ∩ box).
@@ -685,12 +685,12 @@ impl LnmpcSolver {
             }
             self.gn_basis[k] = fb;
         }
-        // 2. Backward Riccati recursion on the reduced inputs w_k, on the state augmented by the two
-        //    previous inputs, z_k = [χ_k, v_{k−1}, v_{k−2}] (NZ = 7), so that the input-rate and
-        //    -acceleration terms of the smooth formulation are stage costs of (z_k, v_k):
-        //    z_{k+1} = [F(χ_k, v_k), v_k, v_{k−1}], δz_0 = 0 (χ̂ and the applied inputs are data). With
-        //    W = W₂ = 0 the added rows and columns stay zero and the recursion is the plain one on χ.
-        const NZ: usize = 7;
+        // 2. Backward Riccati recursion on the reduced inputs w_k, on the state augmented by the
+        //    previous input, z_k = [χ_k, v_{k−1}] (NZ = 5), so that the input-rate term of the smooth
+        //    formulation, ‖v_k − v_{k−1}‖²_W/δ, is a stage cost of (z_k, v_k): z_{k+1} = [F(χ_k, v_k), v_k],
+        //    δz_0 = 0 (χ̂ and the applied input are data). With W = 0 the added rows and columns stay
+        //    zero and the recursion is the plain one on χ.
+        const NZ: usize = 5;
         let xn = self.states[n];
         let mut pm = [[0.0; NZ]; NZ];
         let mut pv = [0.0; NZ];
@@ -698,7 +698,7 @@ impl LnmpcSolver {
             pm[i][i] = 2.0 * o.p[i];
             pv[i] = 2.0 * o.p[i] * xn[i];
         }
-        let inc_on = o.inc != [0.0; 2] || o.inc2 != [0.0; 2];
+        let inc_on = o.inc != [0.0; 2];
         for k in (0..n).rev() {
             let s = &self.sens[k];
             let mut a = [[0.0; NZ]; NZ];
@@ -711,8 +711,6 @@ impl LnmpcSolver {
             }
             bm[3][0] = 1.0;
             bm[4][1] = 1.0;
-            a[5][3] = 1.0;
-            a[6][4] = 1.0;
             let x = self.states[k];
             let v = [self.u[2 * k], self.u[2 * k + 1]];
             let vr = o.vref(prob.psid_dot[k], p);
@@ -731,54 +729,21 @@ impl LnmpcSolver {
                 r[i] = 2.0 * o.dt * o.r[i] * (v[i] - vr[i]);
             }
             if inc_on {
-                // Input rate (v − p₁) and acceleration (v − 2p₁ + p₂), p₁ = v_{k−1}, p₂ = v_{k−2}
-                // (rows 3–4 and 5–6 of z), where those inputs exist.
-                let back = |b: usize| {
-                    if k >= b {
-                        Some([self.u[2 * (k - b)], self.u[2 * (k - b) + 1]])
-                    } else {
-                        prob.prev_inputs.get(b - k - 1).copied()
-                    }
+                // Input rate v − p with p = v_{k−1} (rows 3–4 of z), where that input exists.
+                let before = if k >= 1 {
+                    Some([self.u[2 * k - 2], self.u[2 * k - 1]])
+                } else {
+                    prob.prev_inputs.first().copied()
                 };
-                if let Some(p1) = back(1) {
+                if let Some(pr) = before {
                     for i in 0..2 {
                         let c = 2.0 * o.inc[i] / o.dt;
-                        let d = c * (v[i] - p1[i]);
+                        let d = c * (v[i] - pr[i]);
                         hvv[i][i] += c;
                         hxx[3 + i][3 + i] += c;
                         hvx[i][3 + i] -= c;
                         r[i] += d;
                         q[3 + i] -= d;
-                    }
-                    if let Some(p2) = back(2) {
-                        for i in 0..2 {
-                            let c = 2.0 * o.inc2[i] / (o.dt * o.dt * o.dt);
-                            let d = c * (v[i] - 2.0 * p1[i] + p2[i]);
-                            hvv[i][i] += c;
-                            hvx[i][3 + i] -= 2.0 * c;
-                            hvx[i][5 + i] += c;
-                            hxx[3 + i][3 + i] += 4.0 * c;
-                            hxx[3 + i][5 + i] -= 2.0 * c;
-                            hxx[5 + i][3 + i] -= 2.0 * c;
-                            hxx[5 + i][5 + i] += c;
-                            r[i] += d;
-                            q[3 + i] -= 2.0 * d;
-                            q[5 + i] += d;
-                        }
-                    }
-                }
-            }
-            if k == 0 && o.soft0.is_some() {
-                // Softened stage-0 CLF δρ₀ max(0, a·v₀ − b)²: linear g, so its GN term is exact.
-                let (ah, bh) = half;
-                let g = ah[0] * v[0] + ah[1] * v[1] - bh;
-                if g > 0.0 {
-                    let c = 2.0 * o.dt * o.soft0.unwrap_or(0.0);
-                    for i in 0..2 {
-                        r[i] += c * g * ah[i];
-                        for j in 0..2 {
-                            hvv[i][j] += c * ah[i] * ah[j];
-                        }
                     }
                 }
             }
@@ -909,7 +874,7 @@ impl LnmpcSolver {
                 }
             }
         }
-        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv, δz_{3..5}].
+        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
         let mut dz = [0.0; NZ];
         for k in 0..n {
             let fb = self.gn_basis[k];
@@ -939,8 +904,6 @@ impl LnmpcSolver {
             }
             nz[3] = dv[0];
             nz[4] = dv[1];
-            nz[5] = dz[3];
-            nz[6] = dz[4];
             dz = nz;
         }
         true
@@ -968,9 +931,8 @@ mod tests {
     fn gauss_newton_direction_matches_a_dense_solve() {
         // With every input strictly inside the box (tiny γ), the direction must be the unconstrained
         // Gauss–Newton step d = −H⁻¹∇J with H = Σ_k J_kᵀ 2δQ J_k + 2δR I + J_Nᵀ 2P J_N (+ the smooth
-        // formulation's exact quadratic terms: Dᵀ(2W/δ)D of the input rates, D the difference operator
-        // with v_{−1} = prev fixed, and 2δρ₀ a aᵀ of the softened stage-0 CLF where it is violated),
-        // J_k = ∂χ_k/∂U. Here J_k comes from central differences of the plain RK4 rollout and H is
+        // formulation's exact quadratic term Dᵀ(2W/δ)D of the input rates, D the difference operator
+        // with v_{−1} = prev fixed; its Q includes the added weight), J_k = ∂χ_k/∂U. Here J_k comes from central differences of the plain RK4 rollout and H is
         // solved densely by Cholesky: independent of the Riccati recursion (and of its augmentation by
         // the previous input) and of the RK4 sensitivities.
         let n = 8;
@@ -990,7 +952,7 @@ mod tests {
                     clf: ClfMode::Off,
                     terminal_diag: Some([1.0, 2.0, 3.0]),
                     increment_weight: [0.8, 3.0],
-                    increment2_weight: [0.02, 0.1],
+                    added_q_diag: [3.0, 1.0, 0.5],
                     ..LnmpcSettings::default()
                 },
                 vec![[0.45, 0.03], [0.4, 0.05]],
@@ -998,13 +960,11 @@ mod tests {
             (
                 LnmpcSettings {
                     horizon_steps: n,
-                    clf: ClfMode::First,
+                    clf: ClfMode::Off,
                     increment_weight: [0.5, 0.2],
-                    increment2_weight: [0.01, 0.0],
-                    clf_slack_weight: Some(30.0),
                     ..LnmpcSettings::default()
                 },
-                vec![[0.6, -0.1]],
+                vec![],
             ),
         ];
         for (settings, prev) in &cases {
@@ -1030,7 +990,7 @@ mod tests {
                 &mut solver.grad,
             );
             let gamma = 1e-8;
-            let half = obj.stage0_halfplane(&prob.chi0, &prob.params);
+            let half = clf_halfplane(&prob.chi0, &prob.params);
             let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
             solver.forward_backward(
                 &solver.u,
@@ -1082,38 +1042,22 @@ mod tests {
                 hess[(2 * k, 2 * k)] += 2.0 * obj.dt * obj.r[0];
                 hess[(2 * k + 1, 2 * k + 1)] += 2.0 * obj.dt * obj.r[1];
             }
-            // Input rates and accelerations: rows of the difference operators D₁ (e_k − e_{k−1}) and
-            // D₂ (e_k − 2e_{k−1} + e_{k−2}) per input component, the entries of applied inputs
-            // (index < 0) dropped, and no row where an applied input it needs is not given.
+            // Input rates: row k of the difference operator D is e_k − e_{k−1} per input component
+            // (only e_0 at k = 0, whose v_{−1} is data; no row at k = 0 without an applied input).
             if settings.formulation == crate::solver::Formulation::Smooth {
-                let (w1, w2) = (settings.increment_weight, settings.increment2_weight);
-                for k in 0..n as i64 {
-                    for c in 0..2 {
-                        for (coefs, w, pw) in
-                            [(&[1.0, -1.0][..], w1[c], 1), (&[1.0, -2.0, 1.0][..], w2[c], 3)]
-                        {
-                            if k + 1 < coefs.len() as i64 - prev.len() as i64 {
-                                continue;
-                            }
-                            let mut row = DVector::<f64>::zeros(m);
-                            for (b, cf) in coefs.iter().enumerate() {
-                                let kk = k - b as i64;
-                                if kk >= 0 {
-                                    row[2 * kk as usize + c] = *cf;
-                                }
-                            }
-                            hess += (2.0 * w / obj.dt.powi(pw)) * &row * row.transpose();
-                        }
+                let w = settings.increment_weight;
+                for k in 0..n {
+                    if k == 0 && prev.is_empty() {
+                        continue;
                     }
-                }
-            }
-            if let Some(rho0) = settings.clf_slack_weight {
-                let (a, b) = half;
-                if a[0] * solver.u[0] + a[1] * solver.u[1] > b {
-                    let mut row = DVector::<f64>::zeros(m);
-                    row[0] = a[0];
-                    row[1] = a[1];
-                    hess += (2.0 * obj.dt * rho0) * &row * row.transpose();
+                    for c in 0..2 {
+                        let mut row = DVector::<f64>::zeros(m);
+                        row[2 * k + c] = 1.0;
+                        if k >= 1 {
+                            row[2 * k - 2 + c] = -1.0;
+                        }
+                        hess += (2.0 * w[c] / obj.dt) * &row * row.transpose();
+                    }
                 }
             }
             let g = DVector::from_row_slice(&solver.grad);
