@@ -30,8 +30,11 @@ use vrp_guidance::scenario::{Scenario, GUIDANCE_LAWS, GUIDANCE_REGISTRY, INNER_L
 pub enum Role {
     /// The VRP-PI baseline.
     Pi,
-    /// The proposed LNMPC (+ AEKF).
+    /// The proposed LNMPC (+ AEKF), the smooth formulation (`docs/solver.md`).
     Lnmpc,
+    /// The paper's exact LNMPC, Eq. (39) (+ AEKF), beside ours: scenario runs and sweeps, no
+    /// Monte Carlo, no verdict.
+    LnmpcPaper,
     /// The AO-LOS baseline.
     AoLos,
     /// Any other controller (the extra LOS laws): in the scenario runs, not in the sweeps or verdicts.
@@ -39,11 +42,22 @@ pub enum Role {
 }
 
 impl Role {
+    /// Whether controllers of this role run in the robustness sweeps.
+    pub fn in_sweeps(self) -> bool {
+        self != Role::Extra
+    }
+
+    /// Whether controllers of this role run in the Monte Carlo study (the verdicts' three).
+    pub fn in_monte_carlo(self) -> bool {
+        matches!(self, Role::Pi | Role::Lnmpc | Role::AoLos)
+    }
+
     /// The role in words, for tables.
     pub fn describe(self) -> &'static str {
         match self {
             Role::Pi => "baseline of the paper (VRP-PI)",
-            Role::Lnmpc => "method of the paper (LNMPC)",
+            Role::Lnmpc => "method of the paper (LNMPC, smooth formulation)",
+            Role::LnmpcPaper => "method of the paper, Eq. (39) exactly (scenario runs and sweeps, no verdict)",
             Role::AoLos => "baseline of the paper (AO-LOS)",
             Role::Extra => "extra (scenario runs only, no verdict)",
         }
@@ -141,6 +155,8 @@ pub mod colours {
     pub const PURPLE: [u8; 3] = [204, 121, 167];
     /// Sky blue.
     pub const SKY: [u8; 3] = [86, 180, 233];
+    /// Yellow, darkened from Okabe–Ito's (240, 228, 66) to stay visible on white.
+    pub const YELLOW: [u8; 3] = [190, 170, 0];
 }
 
 /// The paper's controllers (Sect. 6): VRP-PI, LNMPC + AEKF, AO-LOS, all with the NASMC inner loop;
@@ -158,14 +174,24 @@ pub fn paper_set(with_los: bool) -> Vec<ControllerSpec> {
             .map_or(law, |c| c.label);
         ControllerSpec::new(label, law, role, (law, observer, "nasmc"), colour)
     };
-    // The paper's comparison (Sect. 6.1): the laws the verdicts read, by role.
+    // The paper's comparison (Sect. 6.1): the laws the verdicts read, by role; and the paper's exact
+    // LNMPC beside the default (smooth) one, drawn first so that ours lies on top of it.
+    let mut paper_lnmpc = ControllerSpec::new(
+        "LNMPC (paper)",
+        "lnmpc-paper",
+        Role::LnmpcPaper,
+        ("lnmpc", "aekf", "nasmc"),
+        SKY,
+    );
+    paper_lnmpc.overrides = "[guidance.lnmpc]\nformulation = \"paper\"\n".into();
     let mut v = vec![
         spec("vrp-pi", Role::Pi, "none", VERMILLION),
+        paper_lnmpc,
         spec("lnmpc", Role::Lnmpc, "aekf", BLUE),
         spec("ao-los", Role::AoLos, "none", GREEN),
     ];
     if with_los {
-        const EXTRA: [[u8; 3]; 3] = [ORANGE, PURPLE, SKY];
+        const EXTRA: [[u8; 3]; 3] = [ORANGE, PURPLE, YELLOW];
         let extra = GUIDANCE_REGISTRY
             .iter()
             .filter(|c| c.name != "lyapunov" && !v.iter().any(|s| s.law == c.name))
@@ -512,8 +538,11 @@ impl Study {
                 push(Group::Scenario, kind, ci, None, None)?;
             }
         }
-        let compared: Vec<usize> = (0..controllers.len())
-            .filter(|&i| controllers[i].role != Role::Extra)
+        let swept: Vec<usize> = (0..controllers.len())
+            .filter(|&i| controllers[i].role.in_sweeps())
+            .collect();
+        let drawn: Vec<usize> = (0..controllers.len())
+            .filter(|&i| controllers[i].role.in_monte_carlo())
             .collect();
         for kind in CurrentKind::ALL {
             let preset =
@@ -522,7 +551,7 @@ impl Study {
                 if (v - preset).abs() < 1e-9 {
                     continue; // that point is the scenario run
                 }
-                for &ci in &compared {
+                for &ci in &swept {
                     push(Group::Sweep, kind, ci, Some(v), None)?;
                 }
             }
@@ -530,7 +559,7 @@ impl Study {
         let draws = settings.mc_draws();
         for kind in CurrentKind::ALL {
             for (i, &(m, d)) in draws.iter().enumerate() {
-                for &ci in &compared {
+                for &ci in &drawn {
                     push(Group::MonteCarlo, kind, ci, None, Some((i, m, d)))?;
                 }
             }
@@ -626,8 +655,28 @@ mod tests {
     #[test]
     fn paper_set_labels_and_roles() {
         let p = paper_set(true);
-        assert_eq!(p.len(), 6);
+        assert_eq!(p.len(), 7);
         assert_eq!(p.iter().filter(|c| c.role == Role::Extra).count(), 3);
-        assert_eq!(p[1].observer, "aekf");
+        // The paper's LNMPC and ours: same law and observer, the paper's selected by one field.
+        let base = Scenario::preset("paper-varying-current").unwrap();
+        let paper = p.iter().find(|c| c.role == Role::LnmpcPaper).unwrap();
+        let ours = p.iter().find(|c| c.role == Role::Lnmpc).unwrap();
+        assert_eq!((paper.label.as_str(), ours.label.as_str()), ("LNMPC (paper)", "LNMPC"));
+        for c in [paper, ours] {
+            assert_eq!((c.law.as_str(), c.observer.as_str()), ("lnmpc", "aekf"));
+        }
+        let (a, b) = (paper.apply(&base).unwrap(), ours.apply(&base).unwrap());
+        assert_eq!(a.guidance.lnmpc, vrp_guidance::solver::LnmpcSettings::paper());
+        assert_eq!(b.guidance.lnmpc, vrp_guidance::solver::LnmpcSettings::default());
+        // Sweeps take both LNMPCs, the Monte Carlo only the verdicts' three.
+        let st = Study::new(StudySettings::quick(), paper_set(false)).unwrap();
+        let in_group = |g: Group, r: Role| {
+            st.jobs
+                .iter()
+                .any(|j| j.group == g && st.controllers[j.controller].role == r)
+        };
+        assert!(in_group(Group::Sweep, Role::LnmpcPaper));
+        assert!(!in_group(Group::MonteCarlo, Role::LnmpcPaper));
+        assert!(in_group(Group::MonteCarlo, Role::Lnmpc));
     }
 }

@@ -20,7 +20,7 @@ use vrp_guidance::math::ssa;
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::Sample;
 use vrp_study::runner::RunResult;
-use vrp_study::study::{ControllerSpec, CurrentKind, Group, Role, Study};
+use vrp_study::study::{ControllerSpec, CurrentKind, Group, Study};
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -1037,7 +1037,7 @@ fn errors_plot(runs: &[ScenarioRun<'_>], kind: CurrentKind, fig: u32) -> Plot {
 
 fn robustness_plot(study: &Study, results: &[RunResult], kind: CurrentKind, fig: u32) -> Plot {
     let compared: Vec<usize> = (0..study.controllers.len())
-        .filter(|&i| study.controllers[i].role != Role::Extra)
+        .filter(|&i| study.controllers[i].role.in_sweeps())
         .collect();
     type F = fn(&vrp_guidance::metrics::RunMetrics) -> f64;
     let idx: [(&str, &str, F, F); 3] = [
@@ -1090,7 +1090,7 @@ fn robustness_plot(study: &Study, results: &[RunResult], kind: CurrentKind, fig:
 
 fn monte_carlo_plot(study: &Study, results: &[RunResult]) -> Plot {
     let compared: Vec<usize> = (0..study.controllers.len())
-        .filter(|&i| study.controllers[i].role != Role::Extra)
+        .filter(|&i| study.controllers[i].role.in_monte_carlo())
         .collect();
     let mut panels = Vec::new();
     for kind in CurrentKind::ALL {

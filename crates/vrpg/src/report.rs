@@ -14,7 +14,7 @@ use vrp_study::ablation::Ablation;
 use vrp_study::noise::NoiseComparison;
 use vrp_study::runner::RunResult;
 use vrp_study::study::{CurrentKind, Group, Role, Study};
-use vrp_study::verdict::{metrics_of, scenario_metrics, sweep, verdicts};
+use vrp_study::verdict::{controller_with, metrics_of, scenario_metrics, sweep, verdicts};
 
 /// Wall-clock facts about the run, for the report.
 #[derive(Debug, Clone, Copy)]
@@ -213,9 +213,58 @@ fn build(
         b.push(P("IAE/ISE in s, ITAE in s² (errors normalised by 5 m); ss = steady state (last window); γ_d − ψ is the heading offset from the path tangent.".into()));
     }
 
+    // Command smoothness (chatter index, `metrics` module docs) of every controller and scenario.
+    let ms = &st.metrics;
+    b.push(H(2, "Command smoothness (chatter index)".into()));
+    b.push(P(format!(
+        "Step-to-step changes of the guidance command (u_ref, r_ref) and of the applied force and torque (τ_X, τ_N), one step = one guidance period (0.1 s), over t ≥ {} s (after the start-up transient). A jump is a change above {} m/s (u_ref), {} rad/s (r_ref), {} N (τ_X), {} N·m (τ_N): 10 % of each signal's range (the input box, Blucy's actuator limits). At full thrust Blucy's surge speed changes by only ≈ 0.04 m/s per step. ×VRP-PI: RMS Δτ_X over VRP-PI's in the same scenario.",
+        ms.transient, ms.jump_u_ref, ms.jump_r_ref, ms.jump_tau_x, ms.jump_tau_n
+    )));
+    let pi = controller_with(study, Role::Pi);
+    let head = [
+        "scenario",
+        "controller",
+        "RMS Δu_ref (m/s)",
+        "max |Δu_ref| (m/s)",
+        "jumps u_ref (%)",
+        "RMS Δr_ref (rad/s)",
+        "RMS Δτ_X (N)",
+        "×VRP-PI",
+        "max |Δτ_X| (N)",
+        "jumps τ_X (%)",
+        "RMS Δτ_N (N·m)",
+        "τ_X sat (%)",
+    ];
+    let mut rows = Vec::new();
+    for kind in CurrentKind::ALL {
+        let pi_m = pi.and_then(|p| scenario_metrics(study, results, kind, p));
+        for ci in 0..study.controllers.len() {
+            let Some(m) = scenario_metrics(study, results, kind, ci) else {
+                continue;
+            };
+            rows.push(vec![
+                kind.key().to_string(),
+                study.controllers[ci].label.clone(),
+                format!("{:.4}", m.chatter_rms_du_ref),
+                format!("{:.3}", m.chatter_max_du_ref),
+                format!("{:.2}", 100.0 * m.chatter_jumps_u_ref),
+                format!("{:.4}", m.chatter_rms_dr_ref),
+                format!("{:.3}", m.chatter_rms_dtau_x),
+                pi_m.map_or("–".into(), |p| {
+                    format!("{:.2}", m.chatter_rms_dtau_x / p.chatter_rms_dtau_x)
+                }),
+                format!("{:.2}", m.chatter_max_dtau_x),
+                format!("{:.2}", 100.0 * m.chatter_jumps_tau_x),
+                format!("{:.3}", m.chatter_rms_dtau_n),
+                format!("{:.2}", 100.0 * m.sat_fraction_surge),
+            ]);
+        }
+    }
+    b.push(Table(head.iter().map(|s| s.to_string()).collect(), rows));
+
     b.push(H(2, "Robustness sweep (IAE of x_e + y_e, s)".into()));
     let compared: Vec<usize> = (0..study.controllers.len())
-        .filter(|&i| study.controllers[i].role != Role::Extra)
+        .filter(|&i| study.controllers[i].role.in_sweeps())
         .collect();
     for kind in CurrentKind::ALL {
         let mut head = vec![format!("V_c (m/s), {}", kind.words())];
@@ -235,6 +284,40 @@ fn build(
                             .find(|x| (x.0 - v).abs() < 1e-9)
                             .map(|x| {
                                 format!("{:.3} ({:.3} + {:.3})", x.1.iae(), x.1.iae_x, x.1.iae_y)
+                            })
+                            .unwrap_or_else(|| "–".into()),
+                    );
+                }
+                r
+            })
+            .collect();
+        b.push(Table(head, rows));
+    }
+    b.push(H(
+        2,
+        "Robustness sweep: command smoothness (RMS Δτ_X in N; max |Δu_ref| in m/s)".into(),
+    ));
+    for kind in CurrentKind::ALL {
+        let mut head = vec![format!("V_c (m/s), {}", kind.words())];
+        head.extend(compared.iter().map(|&c| study.controllers[c].label.clone()));
+        let cols: Vec<Vec<(f64, &RunMetrics)>> = compared
+            .iter()
+            .map(|&c| sweep(study, results, kind, c))
+            .collect();
+        let rows = st
+            .sweep_speeds
+            .iter()
+            .map(|&v| {
+                let mut r = vec![format!("{v:.2}")];
+                for col in &cols {
+                    r.push(
+                        col.iter()
+                            .find(|x| (x.0 - v).abs() < 1e-9)
+                            .map(|x| {
+                                format!(
+                                    "{:.3} ({:.3})",
+                                    x.1.chatter_rms_dtau_x, x.1.chatter_max_du_ref
+                                )
                             })
                             .unwrap_or_else(|| "–".into()),
                     );
@@ -264,7 +347,10 @@ fn build(
         head.extend(idx.iter().map(|x| x.0.to_string()));
         let mut rows = Vec::new();
         for kind in CurrentKind::ALL {
-            for &ci in &compared {
+            for &ci in compared
+                .iter()
+                .filter(|&&ci| study.controllers[ci].role.in_monte_carlo())
+            {
                 let ms: Vec<&RunMetrics> = metrics_of(study, results, Group::MonteCarlo, kind, ci)
                     .iter()
                     .map(|x| &x.0.metrics)
