@@ -550,6 +550,42 @@ mod tests {
     }
 
     #[test]
+    fn chatter_index_counts_step_changes_after_the_transient() {
+        // u_ref alternates 0, 0.05 m/s (|Δ| = 0.05 every step), with a spike to 0.5 m/s at k = 600
+        // (two changes of 0.45) and one to 1 m/s at k = 100, inside the 30 s transient (not counted);
+        // r_ref ramps by 0.001 rad/s per step; τ_X is constant, τ_N alternates ±20 N·m.
+        // Steps counted: k = 300 … 1000 (t_k ≥ 30 s), 701 of them.
+        let n = 1001;
+        let mut s = series(n, 0.1, |_| (0.0, 0.0));
+        for (k, x) in s.iter_mut().enumerate() {
+            x.command.u_ref = match k {
+                100 => 1.0,
+                600 => 0.5,
+                _ => 0.05 * (k % 2) as f64,
+            };
+            x.command.r_ref = 0.001 * k as f64;
+            x.tau = Tau {
+                surge: 5.0,
+                yaw: if k % 2 == 0 { 20.0 } else { -20.0 },
+            };
+        }
+        let m = RunMetrics::compute(&s, &MetricsSettings::default()).unwrap();
+        assert_eq!(m.chatter_steps, 701);
+        let rms_u = ((699.0 * 0.05f64.powi(2) + 2.0 * 0.45f64.powi(2)) / 701.0).sqrt();
+        close(m.chatter_rms_du_ref, rms_u, 1e-12);
+        close(m.chatter_max_du_ref, 0.45, 1e-12);
+        close(m.chatter_jumps_u_ref, 2.0 / 701.0, 1e-12);
+        close(m.chatter_rms_dr_ref, 0.001, 1e-9);
+        assert_eq!(m.chatter_jumps_r_ref, 0.0);
+        assert_eq!((m.chatter_rms_dtau_x, m.chatter_max_dtau_x), (0.0, 0.0));
+        close(m.chatter_rms_dtau_n, 40.0, 1e-12);
+        assert_eq!(m.chatter_jumps_tau_n, 1.0); // 40 > 12 N·m every step
+        // A run shorter than the transient keeps its last step.
+        let short = RunMetrics::compute(&s[..50], &MetricsSettings::default()).unwrap();
+        assert_eq!(short.chatter_steps, 1);
+    }
+
+    #[test]
     fn window_longer_than_run_is_clipped() {
         let s = series(11, 1.0, |t| (t, 0.0));
         let m = RunMetrics::compute(&s, &MetricsSettings::default()).unwrap();

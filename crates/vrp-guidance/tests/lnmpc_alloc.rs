@@ -2,24 +2,40 @@
 //! (this test binary only) sees zero allocations over closed-loop-like warm-started solves.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use vrp_guidance::guidance::{Guidance, GuidanceContext, LnmpcGuidance, LyapunovGains, Reference};
 use vrp_guidance::path::{Circle, Path};
 use vrp_guidance::solver::{InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem};
 use vrp_guidance::vrp::VrpErrors;
 
+// Allocations are counted per thread: the test harness runs other tests (and its own bookkeeping) on
+// other threads at the same time, and those must not count against the code measured here. The
+// counter is a `const`-initialised thread local, so reading it never allocates; `try_with` keeps the
+// allocator safe while a thread's locals are being torn down.
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// Allocations made so far by the calling thread.
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -40,7 +56,7 @@ fn solve_and_guidance_step_do_not_allocate() {
         prev_inputs: &[],
     };
     solver.solve(&warm, InitialGuess::Auxiliary).unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     for k in 0..20 {
         let prob = OcpProblem {
             chi0: chi,
@@ -56,11 +72,11 @@ fn solve_and_guidance_step_do_not_allocate() {
         solver.solve(&prob, g).unwrap();
         chi = solver.predicted_states()[1];
     }
-    let solver_allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    let solver_allocs = allocs() - before;
 
     let c = Circle::new([0.0, 0.0], 30.0).unwrap();
     let mut law = LnmpcGuidance::new(LnmpcSettings::default(), LyapunovGains::default()).unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     for k in 0..20 {
         let zeta = 0.01 * k as f64;
         let ctx = GuidanceContext {
@@ -83,7 +99,7 @@ fn solve_and_guidance_step_do_not_allocate() {
         };
         law.step(&ctx);
     }
-    let law_allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    let law_allocs = allocs() - before;
     assert_eq!(
         solver_allocs, 0,
         "solver allocated {solver_allocs} times in 20 solves"

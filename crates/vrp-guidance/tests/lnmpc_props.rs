@@ -1,6 +1,8 @@
 //! Properties of the LNMPC solver over random states, parameters and warm starts (proptest): the
 //! returned first input is finite, inside the box, satisfies the stage-0 CLF constraint (clf = first),
-//! and no call panics. These hold by construction of the projection, whatever the iteration count.
+//! and no call panics — for both formulations (the smooth one with random weights and a random
+//! previously applied input, which may lie outside the box). These hold by construction of the
+//! projection, whatever the iteration count: the smooth formulation claims the paper's hard (39e).
 
 use proptest::prelude::*;
 use vrp_guidance::guidance::{InputBox, LyapunovGains};
@@ -20,6 +22,8 @@ proptest! {
         psid in -0.3f64..0.3, n in 1usize..40, deviation in any::<bool>(), rti in any::<bool>(),
         guess_seed in prop::collection::vec((-3.0f64..3.0, -3.0f64..3.0), 40),
         use_guess in any::<bool>(),
+        smooth in any::<bool>(), w_u in 0.0f64..50.0, w_r in 0.0f64..50.0, dq in 0.0f64..100.0,
+        prev in prop::option::of((-2.0f64..2.0, -1.0f64..1.0)),
     ) {
         let params = OcpParams {
             ud, ex,
@@ -33,12 +37,15 @@ proptest! {
             mode: if rti { SolverMode::Rti } else { SolverMode::Converged },
             max_iterations: 200,
             time_budget_us: None,
-            ..LnmpcSettings::paper()
+            increment_weight: [w_u, w_r],
+            added_q_diag: [dq, dq, 0.5 * dq],
+            ..if smooth { LnmpcSettings::default() } else { LnmpcSettings::paper() }
         };
         let psid_v = vec![psid; n];
+        let prev_v: Vec<[f64; 2]> = prev.map(|(a, b)| vec![[a, b]]).unwrap_or_default();
         let guess: Vec<[f64; 2]> = guess_seed.iter().take(n).map(|&(a, b)| [a, b]).collect();
         let mut solver = LnmpcSolver::new(settings).unwrap();
-        let prob = OcpProblem { chi0: [x, y, psi], psid_dot: &psid_v, params, prev_inputs: &[] };
+        let prob = OcpProblem { chi0: [x, y, psi], psid_dot: &psid_v, params, prev_inputs: &prev_v };
         let g = if use_guess { InitialGuess::Given(&guess) } else { InitialGuess::Auxiliary };
         for _ in 0..2 {
             let out = solver.solve(&prob, g).unwrap();

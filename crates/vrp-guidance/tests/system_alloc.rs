@@ -2,22 +2,38 @@
 //! sees zero allocations over LNMPC + AEKF steps, holds, rejected and pose-only measurements.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::system::Measurement;
 
+// Allocations are counted per thread: the test harness runs other tests (and its own bookkeeping) on
+// other threads at the same time, and those must not count against the code measured here. The
+// counter is a `const`-initialised thread local, so reading it never allocates; `try_with` keeps the
+// allocator safe while a thread's locals are being torn down.
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+/// Allocations made so far by the calling thread.
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -39,7 +55,7 @@ fn guidance_system_steps_do_not_allocate() {
     // One step before counting: the first call into the standard library's clock may set up
     // process-wide state once.
     gs.step(&m(0.0)).unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     for k in 1..40 {
         let t = 0.1 * k as f64;
         let o = gs.step(&m(t)).unwrap();
@@ -52,6 +68,6 @@ fn guidance_system_steps_do_not_allocate() {
         }
     }
     gs.hold(100.0).unwrap(); // stale: safe command
-    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    let n = allocs() - before;
     assert_eq!(n, 0, "{n} allocations in guidance-system steps");
 }

@@ -142,15 +142,21 @@ fn quick_study_is_complete_deterministic_and_protected() {
         }
     }
     let n_ctrl = study["controllers"].as_array().unwrap().len();
-    let compared = study["controllers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|c| c["role"] != "extra")
-        .count();
-    // Quick: 2 scenario runs per controller; 3 sweep speeds, none equal to 0.3 → 2 × 3 per compared
-    // controller; 2 Monte Carlo draws × 2 currents per compared controller.
-    assert_eq!(jobs.len(), 2 * n_ctrl + 2 * 3 * compared + 2 * 2 * compared);
+    let with_role = |keep: &dyn Fn(&serde_json::Value) -> bool| {
+        study["controllers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| keep(&c["role"]))
+            .count()
+    };
+    // Swept: every controller but the extra LOS laws; drawn (Monte Carlo): the verdicts' three, not
+    // the paper's exact LNMPC either.
+    let swept = with_role(&|r| r != "extra");
+    let drawn = with_role(&|r| r != "extra" && r != "lnmpc-paper");
+    // Quick: 2 scenario runs per controller; 3 sweep speeds, none equal to 0.3 → 2 × 3 per swept
+    // controller; 2 Monte Carlo draws × 2 currents per drawn controller.
+    assert_eq!(jobs.len(), 2 * n_ctrl + 2 * 3 * swept + 2 * 2 * drawn);
     for j in jobs {
         let id = j["id"].as_str().unwrap();
         let csv = ta
