@@ -55,7 +55,7 @@ fn settings(mode: SolverMode) -> LnmpcSettings {
     LnmpcSettings {
         mode,
         time_budget_us: None,
-        ..LnmpcSettings::default()
+        ..LnmpcSettings::paper() // the problem BENCHMARKS.md times: Eq. (39)
     }
 }
 
@@ -147,7 +147,7 @@ fn benches(c: &mut Criterion) {
         });
     }
     // Baseline: one forward + adjoint pass at the auxiliary-law rollout of a mid-transient state.
-    let s = LnmpcSettings::default();
+    let s = LnmpcSettings::paper();
     let obj = Objective::new(&s);
     let psid = vec![tr.psid[0]; n];
     let prob = OcpProblem {

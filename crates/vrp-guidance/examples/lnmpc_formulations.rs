@@ -11,6 +11,7 @@
 //! smooth formulation): `paper` (formulation = paper: Eq. 39), `w=` (both input-rate weights),
 //! `wu=`, `wr=` (one of them), `qxy=` (the x_e, y_e entries of the smooth formulation's Q,
 //! q_diag + added_q_diag), `dev` (cost_form = deviation), `term=` (terminal_diag, all three entries);
+//! an argument `vc=V` runs every candidate at current speed V (m/s) instead of the presets' 0.3;
 //! a trailing `,dump=PATH` writes the time series to `PATH-i.csv` and `PATH-ii.csv`. Without
 //! arguments: the paper's formulation and the default. Runs both presets (370 s each) per candidate,
 //! about 1.5 s per candidate on one core.
@@ -25,8 +26,13 @@ use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::MemoryRecorder;
 use vrp_guidance::solver::{Formulation, LnmpcSettings};
 
+thread_local! {
+    static VC: std::cell::Cell<Option<f64>> = const { std::cell::Cell::new(None) };
+}
+
 fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
     let mut s = LnmpcSettings::default();
+    let spec = spec.split(',').filter(|kv| !kv.starts_with("vc=")).collect::<Vec<_>>().join(",");
     for kv in spec.split(',').filter(|x| !x.is_empty()) {
         let (k, v) = kv.split_once('=').unwrap_or((kv, ""));
         let num = || v.parse::<f64>();
@@ -61,6 +67,9 @@ fn run_dump(
     dump: Option<&str>,
 ) -> Result<RunMetrics, Box<dyn Error>> {
     let mut sc = Scenario::preset(preset)?;
+    if let Some(v) = VC.with(|c| c.get()) {
+        sc.current = sc.current.with_speed(v);
+    }
     sc.guidance.law = law.into();
     if let Some(l) = lnmpc {
         sc.guidance.lnmpc = l.clone();
@@ -98,6 +107,10 @@ fn run_dump(
 
 fn main() -> Result<(), Box<dyn Error>> {
     let mut specs: Vec<String> = std::env::args().skip(1).collect();
+    // `vc=V` as an argument of its own: every run at current speed V (m/s) instead of the presets' 0.3.
+    let vc: Option<f64> = specs.iter().find_map(|a| a.strip_prefix("vc=")?.parse().ok());
+    specs.retain(|a| !a.starts_with("vc="));
+    VC.with(|c| c.set(vc));
     if specs.is_empty() {
         specs = vec!["paper".into(), "default".into()];
     }

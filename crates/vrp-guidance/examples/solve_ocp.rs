@@ -15,7 +15,7 @@ use vrp_guidance::solver::{
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let settings = LnmpcSettings::default(); // paper §6.1: N = 50, δ = 0.1 s, Q, R, `paper` cost, CLF at stage 0
+    let settings = LnmpcSettings::paper(); // Eq. (39), paper §6.1: N = 50, δ = 0.1 s, Q, R, `paper` cost, CLF at stage 0
     let mut solver = LnmpcSolver::new(settings.clone())?;
     let params = OcpParams::default(); // U_d = 0.5 m/s, E_x = 0.8 m, box u ∈ [0, 1], r ∈ [−0.2, 0.2]
     let psid_dot = vec![params.ud / 30.0; settings.horizon_steps];

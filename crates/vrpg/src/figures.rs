@@ -20,7 +20,7 @@ use vrp_guidance::math::ssa;
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::Sample;
 use vrp_study::runner::RunResult;
-use vrp_study::study::{ControllerSpec, CurrentKind, Group, Study};
+use vrp_study::study::{ControllerSpec, CurrentKind, Group, Role, Study};
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -738,7 +738,9 @@ fn line(c: &ControllerSpec, pts: Vec<(f64, f64)>) -> Line {
         dotted: false,
         markers: false,
         scatter: false,
-        width: 2.0,
+        // The paper's exact LNMPC is drawn before ours and wider, so where the two coincide (most
+        // of every trajectory) it shows as a light halo around ours instead of vanishing under it.
+        width: if c.role == Role::LnmpcPaper { 4.5 } else { 2.0 },
         wrap_jump: None,
     }
 }

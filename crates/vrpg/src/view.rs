@@ -29,12 +29,19 @@ const PATH_POINTS: usize = 721;
 /// (`docs/viewer.md`). Other vehicles get a nominal outline scaled from the VRP offset.
 const HULLS: &[(&str, f64, f64)] = &[("blucy", 2.0, 0.5), ("otter", 2.0, 1.08)];
 
-/// Report colours of the paper's controllers, for run folders (which do not carry a colour):
-/// (guidance law, label, colour).
-fn known_colour(law: &str) -> Option<(String, [u8; 3])> {
+/// Report label and colour of the paper-set controller a run folder's scenario is (run folders do
+/// not carry a colour): the first controller with the run's guidance law whose own settings
+/// (overrides) agree with the run's guidance section — so a run with `formulation = "paper"` is
+/// "LNMPC (paper)" and one with the default smooth formulation is "LNMPC".
+fn known_colour(scenario: &Scenario) -> Option<(String, [u8; 3])> {
     vrp_study::study::paper_set(true)
         .into_iter()
-        .find(|c| c.law == law)
+        .find(|c| {
+            c.law == scenario.guidance.law
+                && c
+                    .apply(scenario)
+                    .is_ok_and(|s| s.guidance == scenario.guidance)
+        })
         .map(|c| (c.label, c.colour))
 }
 
@@ -124,7 +131,7 @@ pub fn load_run_dir(dir: &Path, index: usize) -> Result<ReplayRun> {
         serde_json::from_str(&text).with_context(|| format!("{}: not JSON", summary.display()))?;
     let scenario: Scenario = serde_json::from_value(doc["config"].clone())
         .with_context(|| format!("{}: no valid 'config'", summary.display()))?;
-    let (label, colour) = match known_colour(&scenario.guidance.law) {
+    let (label, colour) = match known_colour(&scenario) {
         Some(lc) => lc,
         None => (
             scenario.guidance.law.clone(),
@@ -466,5 +473,20 @@ pub fn load(source: &Source) -> Result<(String, Vec<ReplayRun>)> {
             };
             Ok((format!("vrpg replay: {words}"), runs))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_folders_get_the_label_of_the_controller_they_are() {
+        let mut s = Scenario::preset("paper-varying-current").unwrap();
+        assert_eq!(known_colour(&s).unwrap().0, "LNMPC");
+        s.guidance.lnmpc.formulation = vrp_guidance::solver::Formulation::Paper;
+        assert_eq!(known_colour(&s).unwrap().0, "LNMPC (paper)");
+        s.guidance.law = "vrp-pi".into();
+        assert_eq!(known_colour(&s).unwrap().0, "VRP-PI");
     }
 }

@@ -235,13 +235,13 @@ fn quick_study_is_complete_deterministic_and_protected() {
                     "{name}: {ctrl_series:?}"
                 );
             } else if name.contains("robustness") {
-                assert_eq!(ctrl_series.len(), compared, "{name}");
+                assert_eq!(ctrl_series.len(), swept, "{name}");
                 assert!(
                     ctrl_series.iter().all(|&n| n == 3),
                     "{name}: {ctrl_series:?}"
                 );
             } else if name.contains("monte_carlo") {
-                assert_eq!(ctrl_series.len(), compared, "{name}");
+                assert_eq!(ctrl_series.len(), drawn, "{name}");
                 assert!(
                     ctrl_series.iter().all(|&n| n == 2),
                     "{name}: {ctrl_series:?}"
