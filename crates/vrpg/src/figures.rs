@@ -706,13 +706,19 @@ struct ScenarioRun<'a> {
     s: &'a [Sample],
 }
 
-/// The scenario runs of one current type, in controller order.
+/// Drawing order: the paper's exact LNMPC first (beneath everything; it is drawn wider, see
+/// [`line`]), then the controllers in their order.
+fn drawn_first(c: &ControllerSpec) -> bool {
+    c.role != Role::LnmpcPaper
+}
+
+/// The scenario runs of one current type, in drawing order ([`drawn_first`]), else controller order.
 fn scenario_runs<'a>(
     study: &'a Study,
     results: &'a [RunResult],
     kind: CurrentKind,
 ) -> Vec<ScenarioRun<'a>> {
-    results
+    let mut runs: Vec<ScenarioRun<'a>> = results
         .iter()
         .filter_map(|r| {
             let j = &study.jobs[r.job];
@@ -726,7 +732,9 @@ fn scenario_runs<'a>(
                 })
                 .flatten()
         })
-        .collect()
+        .collect();
+    runs.sort_by_key(|r| drawn_first(r.c));
+    runs
 }
 
 fn line(c: &ControllerSpec, pts: Vec<(f64, f64)>) -> Line {
@@ -1038,9 +1046,10 @@ fn errors_plot(runs: &[ScenarioRun<'_>], kind: CurrentKind, fig: u32) -> Plot {
 }
 
 fn robustness_plot(study: &Study, results: &[RunResult], kind: CurrentKind, fig: u32) -> Plot {
-    let compared: Vec<usize> = (0..study.controllers.len())
+    let mut compared: Vec<usize> = (0..study.controllers.len())
         .filter(|&i| study.controllers[i].role.in_sweeps())
         .collect();
+    compared.sort_by_key(|&i| drawn_first(&study.controllers[i]));
     type F = fn(&vrp_guidance::metrics::RunMetrics) -> f64;
     let idx: [(&str, &str, F, F); 3] = [
         ("IAE", "s", |m| m.iae_x, |m| m.iae_y),
