@@ -66,21 +66,11 @@ pub fn set_field(scenario: &Scenario, field: &str, value: &toml::Value) -> Resul
         };
     }
     table.insert(last.to_string(), value.clone());
-    let s: Scenario = doc.try_into().map_err(|e: toml::de::Error| {
-        crate::invalid!(
-            "{field} = {}: {}",
-            shown(value),
-            crate::config::one_line(e.message())
-        )
-    })?;
-    s.validate().map_err(|e| {
-        crate::invalid!(
-            "{field} = {}: {}",
-            shown(value),
-            crate::config::one_line(&e.to_string())
-        )
-    })?;
-    Ok(s)
+    crate::config::scenario_from_value(
+        doc,
+        &format!("{field} = {}", shown(value)),
+        std::path::Path::new("."),
+    )
 }
 
 /// `base` with every override applied in order.

@@ -56,6 +56,21 @@ pub fn parse_scenario_in(text: &str, origin: &str, base: &Path) -> Result<Scenar
     Ok(scn)
 }
 
+/// A scenario from an already parsed document (a table of sections, as the TOML file would give;
+/// the Python package's `Scenario.from_dict`, the campaign overrides), with the same deserialisation
+/// and validation as [`parse_scenario_in`]. Errors are `ORIGIN: MESSAGE`, one line, without the line
+/// and column a document has no text for.
+pub fn scenario_from_value(doc: toml::Value, origin: &str, base: &Path) -> Result<Scenario> {
+    let mut scn: Scenario = doc
+        .try_into()
+        .map_err(|e: toml::de::Error| crate::invalid!("{origin}: {}", one_line(&e.to_string())))?;
+    crate::waypoints::fill_from_file(&mut scn, base)
+        .map_err(|e| crate::invalid!("{origin}: {}", one_line(&e.to_string())))?;
+    scn.validate()
+        .map_err(|e| crate::invalid!("{origin}: {}", one_line(&e.to_string())))?;
+    Ok(scn)
+}
+
 /// Fold a message onto one line: newlines and runs of whitespace become single spaces, and other
 /// control characters (which a file or flag may smuggle into an echoed value) are escaped.
 pub fn one_line(msg: &str) -> String {

@@ -267,8 +267,21 @@ pub fn check_work(states: usize, s: &LnmpcSettings) -> Result<()> {
 pub fn run_json(text: &str) -> Result<serde_json::Value> {
     let input: OcpInput = serde_json::from_str(text)
         .map_err(|e| crate::invalid!("parsing the OCP input JSON: {e}"))?;
+    run_input(&input)
+}
+
+/// [`run_json`] on an input document already parsed into a JSON value (the Python package's dict);
+/// a malformed document is refused with serde's message (no line or column: there is no text).
+pub fn run_value(doc: serde_json::Value) -> Result<serde_json::Value> {
+    let input: OcpInput =
+        serde_json::from_value(doc).map_err(|e| crate::invalid!("OCP input: {e}"))?;
+    run_input(&input)
+}
+
+/// Solve a parsed input: the output document.
+pub fn run_input(input: &OcpInput) -> Result<serde_json::Value> {
     let (settings, params) = input.settings.resolve()?;
-    let sols = solve_all(&input)?;
+    let sols = solve_all(input)?;
     Ok(serde_json::json!({
         "settings": OcpSettingsInput::resolved(&settings, &params),
         "solutions": sols,

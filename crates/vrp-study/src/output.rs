@@ -51,66 +51,81 @@ pub const CSV_COLUMNS: &[&str] = &[
     "r_meas",
 ];
 
-fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
-    v.map(|x| x.to_string()).unwrap_or_default()
-}
+/// Number of time-series columns ([`CSV_COLUMNS`]).
+pub const N_COLUMNS: usize = CSV_COLUMNS.len();
 
-/// One CSV line for a sample (no newline). Numbers use Rust's shortest round-trip formatting, so a
-/// seed gives byte-identical files.
-pub fn csv_row(s: &Sample) -> String {
+/// The values of one sample, column by column ([`CSV_COLUMNS`]): `None` where the CSV cell is empty
+/// ("not produced by this run"). Counts, status codes and flags are whole numbers (exact in `f64`).
+/// The CSV ([`csv_row`]) and the Python package's arrays are both made from these values.
+pub fn sample_values(s: &Sample) -> [Option<f64>; N_COLUMNS] {
     let obs = s.observer;
     let g = &s.guidance;
     let m = s.measured;
-    let cols: Vec<String> = vec![
-        s.t.to_string(),
-        s.eta[0].to_string(),
-        s.eta[1].to_string(),
-        s.eta[2].to_string(),
-        s.nu[0].to_string(),
-        s.nu[1].to_string(),
-        s.nu[2].to_string(),
-        s.zeta.to_string(),
-        s.pd[0].to_string(),
-        s.pd[1].to_string(),
-        s.errors.x_e.to_string(),
-        s.errors.y_e.to_string(),
-        s.errors.psi_e.to_string(),
-        s.errors.gamma_d.to_string(),
-        s.beta_true.to_string(),
-        opt(s.beta_hat),
-        s.command.u_ref.to_string(),
-        s.command.r_ref.to_string(),
-        (s.nu[0] - s.command.u_ref).to_string(),
-        (s.nu[2] - s.command.r_ref).to_string(),
-        s.tau.surge.to_string(),
-        s.tau.yaw.to_string(),
-        (s.saturated.0 as u8).to_string(),
-        (s.saturated.1 as u8).to_string(),
-        s.current.speed.to_string(),
-        s.current.direction.to_string(),
-        opt(g.iterations),
-        opt(g.status),
-        opt(g.cost),
-        opt(g.clf_active.map(|b| b as u8)),
-        (g.fallback as u8).to_string(),
-        opt(g.beta_estimate),
-        opt(obs.map(|o| o.s_eps[0][0])),
-        opt(obs.map(|o| o.s_eps[0][1])),
-        opt(obs.map(|o| o.s_eps[1][1])),
-        opt(obs.map(|o| o.s_beta)),
-        s.inner.s_u.to_string(),
-        s.inner.s_r.to_string(),
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    [
+        Some(s.t),
+        Some(s.eta[0]),
+        Some(s.eta[1]),
+        Some(s.eta[2]),
+        Some(s.nu[0]),
+        Some(s.nu[1]),
+        Some(s.nu[2]),
+        Some(s.zeta),
+        Some(s.pd[0]),
+        Some(s.pd[1]),
+        Some(s.errors.x_e),
+        Some(s.errors.y_e),
+        Some(s.errors.psi_e),
+        Some(s.errors.gamma_d),
+        Some(s.beta_true),
+        s.beta_hat,
+        Some(s.command.u_ref),
+        Some(s.command.r_ref),
+        Some(s.nu[0] - s.command.u_ref),
+        Some(s.nu[2] - s.command.r_ref),
+        Some(s.tau.surge),
+        Some(s.tau.yaw),
+        Some(flag(s.saturated.0)),
+        Some(flag(s.saturated.1)),
+        Some(s.current.speed),
+        Some(s.current.direction),
+        g.iterations.map(f64::from),
+        g.status.map(f64::from),
+        g.cost,
+        g.clf_active.map(flag),
+        Some(flag(g.fallback)),
+        g.beta_estimate,
+        obs.map(|o| o.s_eps[0][0]),
+        obs.map(|o| o.s_eps[0][1]),
+        obs.map(|o| o.s_eps[1][1]),
+        obs.map(|o| o.s_beta),
+        Some(s.inner.s_u),
+        Some(s.inner.s_r),
         // What the sensors handed to the guidance system (empty with ideal sensors, when it held,
         // and for a velocity or yaw rate that did not arrive this instant).
-        opt(m.map(|m| m.x)),
-        opt(m.map(|m| m.y)),
-        opt(m.map(|m| m.psi)),
-        opt(m.and_then(|m| m.ground_velocity).map(|v| v[0])),
-        opt(m.and_then(|m| m.ground_velocity).map(|v| v[1])),
-        opt(m.and_then(|m| m.yaw_rate)),
-    ];
-    debug_assert_eq!(cols.len(), CSV_COLUMNS.len());
-    cols.join(",")
+        m.map(|m| m.x),
+        m.map(|m| m.y),
+        m.map(|m| m.psi),
+        m.and_then(|m| m.ground_velocity).map(|v| v[0]),
+        m.and_then(|m| m.ground_velocity).map(|v| v[1]),
+        m.and_then(|m| m.yaw_rate),
+    ]
+}
+
+/// One CSV line for a sample (no newline). Numbers use Rust's shortest round-trip formatting, so a
+/// seed gives byte-identical files (whole numbers print without a decimal point: `3`, `0`, `1`).
+pub fn csv_row(s: &Sample) -> String {
+    let mut line = String::with_capacity(600);
+    for (i, v) in sample_values(s).iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        if let Some(x) = v {
+            use std::fmt::Write as _;
+            let _ = write!(line, "{x}");
+        }
+    }
+    line
 }
 
 /// Header of the optional solver-timing CSV (`t`, wall-clock solve time in µs).

@@ -5,7 +5,6 @@ use clap::{Parser, Subcommand};
 use std::io::Write as _;
 use std::path::PathBuf;
 use vrp_guidance::fault::{Fault, FaultyGuidance, FaultyInnerLoop, FaultyObserver, ZeroObserver};
-use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::{
     Component, Scenario, GUIDANCE_REGISTRY, INNER_LOOP_REGISTRY, OBSERVER_REGISTRY, PRESETS,
 };
@@ -340,11 +339,6 @@ fn print_warnings(s: &Scenario) {
     }
 }
 
-/// Largest number of recorded samples `vrpg run` keeps in memory to compute the run's indices for
-/// `summary.json` (about 1 KB each: ≈ 2 GB at this cap); longer records get `"metrics": null` with the
-/// reason. `rates.record_every` decimates the record.
-const MAX_METRICS_SAMPLES: f64 = 2e6;
-
 /// The names of a component registry as the values clap accepts and lists in `--help` (with each
 /// entry's description), so the help can never disagree with what `run` builds.
 fn registry_values<T>(r: &'static [Component<T>]) -> clap::builder::PossibleValuesParser {
@@ -389,27 +383,16 @@ fn parse_fault(spec: &str) -> Result<(String, Fault)> {
     ))
 }
 
-fn apply_overrides(mut s: Scenario, a: &RunArgs) -> Result<Scenario> {
-    if let Some(g) = &a.guidance {
-        s.guidance.law = g.clone();
+fn apply_overrides(s: Scenario, a: &RunArgs) -> Result<Scenario> {
+    Ok(vrp_study::single::RunOverrides {
+        guidance: a.guidance.clone(),
+        inner_loop: a.inner_loop.clone(),
+        observer: a.observer.clone(),
+        vehicle: a.vehicle.clone(),
+        duration: a.duration,
+        seed: a.seed,
     }
-    if let Some(i) = &a.inner_loop {
-        s.inner_loop.kind = i.clone();
-    }
-    if let Some(v) = &a.vehicle {
-        s.vehicle.preset = v.clone();
-    }
-    if let Some(o) = &a.observer {
-        s.observer.kind = o.clone();
-    }
-    if let Some(d) = a.duration {
-        s.duration = d;
-    }
-    if let Some(seed) = a.seed {
-        s.seed = seed;
-    }
-    s.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok(s)
+    .apply(s)?)
 }
 
 fn run(args: RunArgs) -> Result<()> {
@@ -465,7 +448,6 @@ fn run(args: RunArgs) -> Result<()> {
         scn.duration
     );
     print_warnings(&scn);
-    let resolved = scn.resolved().map_err(|e| anyhow::anyhow!("{e}"))?;
     let vehicle = sim.plant().params().clone();
     let tmp = outdir.staging();
     let ts_path = tmp.join("timeseries.csv");
@@ -478,8 +460,7 @@ fn run(args: RunArgs) -> Result<()> {
         .with_context(|| format!("cannot write {}", ts_path.display()))?;
     // Keep the samples for the run's indices (core `metrics`, as `reproduce` computes them) unless the
     // record would be too long to hold.
-    let expected = scn.duration / scn.rates.guidance_dt / scn.rates.record_every as f64;
-    let keep = expected <= MAX_METRICS_SAMPLES;
+    let keep = vrp_study::single::keeps_samples(&scn);
     let mut samples: Vec<vrp_guidance::sim::Sample> = Vec::new();
     let failed = std::cell::Cell::new(false);
     let mut tee = |s: &vrp_guidance::sim::Sample| {
@@ -526,40 +507,16 @@ fn run(args: RunArgs) -> Result<()> {
             .and_then(|mut w| w.flush())
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    let last = sim.last_sample().copied();
-    let metrics = if keep {
-        match RunMetrics::compute(&samples, &MetricsSettings::default()) {
-            // Solve times are wall clock (in solver_timing.csv): summary.json stays the same for the
-            // same seed (README, "Output layout").
-            Ok(mut m) => {
-                m.solve_times = None;
-                serde_json::to_value(m)?
-            }
-            Err(e) => serde_json::json!({ "not_computed": e.to_string() }),
-        }
-    } else {
-        serde_json::json!({ "not_computed": format!(
-            "{expected:.0} recorded samples expected, above the {MAX_METRICS_SAMPLES:.0} kept in memory; raise rates.record_every"
-        ) })
-    };
+    let metrics = vrp_study::single::metrics_entry(&scn, keep.then_some(samples.as_slice()))?;
     drop(samples);
-    let json = serde_json::json!({
-        "scenario": scn.name,
-        "duration_s": summary.duration,
-        "guidance_steps": summary.guidance_steps,
-        "fallbacks": summary.fallbacks,
-        "surge_saturated_fraction": summary.surge_saturated_steps as f64 / summary.inner_steps.max(1) as f64,
-        "yaw_saturated_fraction": summary.yaw_saturated_steps as f64 / summary.inner_steps.max(1) as f64,
-        "rows": rows,
-        "final": last.map(|s| serde_json::json!({"x_e": s.errors.x_e, "y_e": s.errors.y_e, "psi_e": s.errors.psi_e})),
-        "mission_complete": summary.mission_complete.map(|m| serde_json::json!({
-            "t": m.t, "x_e": m.x_e, "y_e": m.y_e, "psi_e": m.psi_e, "distance": m.distance
-        })),
-        "metrics": metrics,
-        "warnings": scn.warnings().iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-        "vehicle": vehicle,
-        "config": resolved,
-    });
+    let json = vrp_study::single::summary_document(
+        &scn,
+        &summary,
+        rows,
+        sim.last_sample(),
+        metrics,
+        &vehicle,
+    )?;
     write_new_file(
         &tmp.join("summary.json"),
         (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),

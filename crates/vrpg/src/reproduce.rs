@@ -211,7 +211,7 @@ pub fn preflight(study: &Study, opts: &RunOptions) -> Result<Option<String>> {
             estimate.plant_steps += s.duration / s.rates.plant_dt;
         }
     }
-    estimate.check(opts.allow_large)
+    Ok(estimate.check(opts.allow_large)?)
 }
 
 /// Check everything ([`preflight`]; its warning is the caller's to print), claim `opts.out`

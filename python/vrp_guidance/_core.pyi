@@ -1,0 +1,130 @@
+"""Type stubs of the extension module ``vrp_guidance._core`` (Rust, pyo3). The documented API is the package
+``vrp_guidance``; units are SI (m, s, rad, N, N·m), frame NED."""
+
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+CSV_COLUMNS: List[str]
+"""The time-series columns of ``timeseries.csv``, in order (``docs/outputs.md``)."""
+__version__: str
+
+class Scenario:
+    """A validated scenario: the schema of the TOML scenario files (``vrpg show PRESET`` prints it commented).
+
+    Equality compares every field; pickling goes through the TOML text."""
+
+    def __init__(self, toml: Optional[str] = None) -> None:
+        """From TOML text (as :meth:`from_toml`), or the default scenario."""
+    @staticmethod
+    def preset(name: str) -> "Scenario":
+        """A built-in preset (``vrp_guidance.presets()``); ``ValueError`` for an unknown name."""
+    @staticmethod
+    def from_toml(text: str, origin: str = "<string>") -> "Scenario":
+        """Parse and validate TOML text. ``ValueError`` with the CLI's one-line message, prefixed by
+        ``origin`` as the CLI prefixes the file name: ``ORIGIN: line L, column C: …`` or
+        ``ORIGIN: FIELD = VALUE is out of range: ALLOWED (UNIT)``."""
+    @staticmethod
+    def load(spec: str) -> "Scenario":
+        """A preset name or a TOML file path, as ``vrpg run SCENARIO`` takes it (``OSError`` for an
+        unreadable file)."""
+    @staticmethod
+    def from_dict(d: Dict[str, Any], origin: str = "<dict>") -> "Scenario":
+        """A nested dict of the file's sections and keys (``None`` values are left out: defaults),
+        validated as a file is."""
+    def to_toml(self) -> str:
+        """The scenario as TOML text (``from_toml`` gives an equal scenario back)."""
+    def to_dict(self) -> Dict[str, Any]:
+        """The scenario as a nested dict (``from_dict`` gives an equal scenario back)."""
+    def with_field(self, field: str, value: Any) -> "Scenario":
+        """A copy with the dotted field set (``"current.speed"``, ``"guidance.law"``, ``"seed"``),
+        validated; the ``ValueError`` names the field and the value."""
+    def resolved(self) -> "Scenario":
+        """The scenario with the vehicle's coefficients written out (``vehicle.preset = "custom"``)."""
+    def vehicle_params(self) -> Dict[str, Any]:
+        """The plant's coefficients: ``mass`` (kg), ``m11``, ``m22`` (kg), ``m33`` (kg·m²), ``m23``
+        (kg·m), linear damping ``d11``, ``d22`` (N·s/m), ``d23``, ``d32`` (N·s), ``d33`` (N·m·s),
+        quadratic ``x_uu``, ``y_vv``, ``n_rr``, actuator limits ``surge_force_max``,
+        ``surge_force_reverse_max`` (N), ``yaw_torque_max`` (N·m)."""
+    def warnings(self) -> List[str]:
+        """Physically doubtful settings (the CLI's warnings)."""
+    @property
+    def name(self) -> str:
+        """Run name."""
+    @property
+    def duration(self) -> float:
+        """Simulated duration (s)."""
+    @property
+    def seed(self) -> int:
+        """Seed of every random element."""
+
+class Job:
+    """One campaign job: dotted-field overrides applied to a base scenario (validated on creation)."""
+
+    def __init__(self, base: Scenario, overrides: Sequence[Tuple[str, Any]] = ...) -> None: ...
+    @property
+    def overrides(self) -> List[Tuple[str, Any]]:
+        """``[(field, value), …]`` in grid-axis order."""
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario the job runs."""
+
+class GuidanceSystem:
+    """The embeddable guidance chain of a scenario (``docs/guidance-system.md``): ζ and Eq. (8), the VRP
+    errors, the sideslip observer, the law and its fallback, the handling of bad, late and missing data."""
+
+    def __init__(self, scenario: Scenario) -> None: ...
+    def step(
+        self,
+        t: float,
+        pose: Tuple[float, float, float],
+        velocity: Optional[Tuple[float, float]] = None,
+        yaw_rate: Optional[float] = None,
+    ) -> Tuple[float, float, Dict[str, Any]]:
+        """One measurement: time ``t`` (s), ``pose = (x, y, psi)`` (m North, m East, rad), optional ground
+        velocity ``(u, v)`` in body axes (m/s) and ``yaw_rate`` r (rad/s). Returns ``(u_ref (m/s),
+        r_ref (rad/s), report)``; the report keys are those of ``StepReport`` (``measurement``:
+        ``"accepted" | "missing" | "rejected"``, ``rejection``, ``law_ran``, ``dt`` (s), ``safe_command``,
+        ``zeta``, ``x_d``, ``y_d``, ``x_e``, ``y_e`` (m), ``psi_e``, ``gamma_d``, ``beta_hat`` (rad),
+        ``nu``, ``velocity_source``, the law's ``iterations``, ``status``, ``cost``, ``clf_active``,
+        ``fallback``, ``beta_law``, ``solve_time_us`` and the observer's ``s_eps``, ``s_beta``,
+        ``lambda``). ``RuntimeError`` only when a component produced a non-finite value."""
+    def hold(self, now: float) -> Tuple[float, float, Dict[str, Any]]:
+        """No measurement at ``now`` (s): the last command held, or the safe command once stale."""
+    def reset(self) -> None: ...
+    @property
+    def zeta(self) -> float:
+        """Path parameter ζ (Eq. 8)."""
+    @property
+    def nominal_period(self) -> float:
+        """The period δ (s) the law and the observer are designed for."""
+
+class InnerLoop:
+    """The inner loop of a scenario (``inner_loop`` section) with the vehicle's actuator limits."""
+
+    def __init__(self, scenario: Scenario) -> None: ...
+    def step(
+        self, t: float, nu: Tuple[float, float, float], u_ref: float, r_ref: float
+    ) -> Tuple[float, float]:
+        """One step at ``t`` (s) with the ground velocity ``nu = (u, v, r)`` (m/s, m/s, rad/s): the
+        commanded ``(tau_x (N), tau_n (N·m))`` before the plant's actuator saturation."""
+    def reset(self) -> None: ...
+    @property
+    def dt(self) -> float:
+        """Its period, ``rates.inner_dt`` (s)."""
+
+def presets() -> List[str]: ...
+def preset_descriptions() -> List[Tuple[str, str]]: ...
+def components() -> Dict[str, Dict[str, str]]: ...
+def run(
+    scenario: Scenario,
+    guidance: Optional[str] = None,
+    inner_loop: Optional[str] = None,
+    observer: Optional[str] = None,
+    vehicle: Optional[str] = None,
+    duration: Optional[float] = None,
+    seed: Optional[int] = None,
+    allow_large: bool = False,
+) -> Tuple[Scenario, List[str], List[bytearray], Dict[str, Any]]: ...
+def solve_ocp_document(input: Dict[str, Any]) -> Dict[str, Any]: ...
+def grid(base: Scenario, axes: Sequence[Tuple[str, Sequence[Any]]]) -> List[Job]: ...
+def run_job(job: Job) -> Dict[str, Any]: ...
+def run_jobs(jobs: Sequence[Job], threads: int) -> List[Dict[str, Any]]: ...
