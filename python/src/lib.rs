@@ -89,7 +89,10 @@ fn py_to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         // numpy scalars and arrays: their Python value or list.
         let plain = obj.call_method0("tolist")?;
         if plain.get_type().is(obj.get_type()) {
-            return Err(PyTypeError::new_err(format!("{at}: cannot convert a {}", type_name(obj))));
+            return Err(PyTypeError::new_err(format!(
+                "{at}: cannot convert a {}",
+                type_name(obj)
+            )));
         }
         return py_to_toml(&plain, at);
     }
@@ -175,7 +178,10 @@ fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py
 }
 
 /// A metrics row (field → value, in order) as a dict.
-fn row_to_py<'py>(py: Python<'py>, row: &[(String, serde_json::Value)]) -> PyResult<Bound<'py, PyDict>> {
+fn row_to_py<'py>(
+    py: Python<'py>,
+    row: &[(String, serde_json::Value)],
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for (k, v) in row {
         d.set_item(k, json_to_py(py, v)?)?;
@@ -187,7 +193,13 @@ fn row_to_py<'py>(py: Python<'py>, row: &[(String, serde_json::Value)]) -> PyRes
 // Scenario
 
 /// A validated scenario (the schema of the TOML files; `vrpg show` prints it commented).
-#[pyclass(module = "vrp_guidance._core", name = "Scenario", frozen, eq, from_py_object)]
+#[pyclass(
+    module = "vrp_guidance._core",
+    name = "Scenario",
+    frozen,
+    eq,
+    from_py_object
+)]
 #[derive(Clone, PartialEq)]
 struct Scenario {
     inner: CoreScenario,
@@ -285,7 +297,11 @@ impl Scenario {
 
     /// Physically doubtful settings (the CLI's warnings), one line each.
     fn warnings(&self) -> Vec<String> {
-        self.inner.warnings().iter().map(|w| w.to_string()).collect()
+        self.inner
+            .warnings()
+            .iter()
+            .map(|w| w.to_string())
+            .collect()
     }
 
     /// Run name.
@@ -328,7 +344,10 @@ impl Scenario {
 /// The preset names, in `vrpg presets` order.
 #[pyfunction]
 fn presets() -> Vec<&'static str> {
-    vrp_guidance::scenario::PRESETS.iter().map(|(n, _)| *n).collect()
+    vrp_guidance::scenario::PRESETS
+        .iter()
+        .map(|(n, _)| *n)
+        .collect()
 }
 
 /// The preset names with their one-line descriptions.
@@ -425,7 +444,10 @@ fn run<'py>(
 /// `vrpg ocp` on an input document (a dict `{"settings", "psid_dot", "states"}`), without the GIL:
 /// the same output document.
 #[pyfunction]
-fn solve_ocp_document<'py>(py: Python<'py>, input: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+fn solve_ocp_document<'py>(
+    py: Python<'py>,
+    input: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
     let doc = serde_json::to_value(py_to_toml(input, "")?).map_err(value_err)?;
     let out = py
         .detach(move || vrp_study::ocp::run_value(doc))
@@ -500,7 +522,10 @@ impl Job {
     /// back unchanged.
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Scenario, Vec<(String, Bound<'py, PyAny>)>))> {
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (Scenario, Vec<(String, Bound<'py, PyAny>)>),
+    )> {
         let me = slf.get();
         Ok((
             slf.get_type().into_any(),
@@ -546,7 +571,11 @@ fn run_job<'py>(py: Python<'py>, job: &Job) -> PyResult<Bound<'py, PyDict>> {
 /// Run every job on `threads` threads without the GIL (the campaign runner of `vrp_study`); rows
 /// in job order.
 #[pyfunction]
-fn run_jobs<'py>(py: Python<'py>, jobs: Vec<Job>, threads: usize) -> PyResult<Vec<Bound<'py, PyDict>>> {
+fn run_jobs<'py>(
+    py: Python<'py>,
+    jobs: Vec<Job>,
+    threads: usize,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let jobs: Vec<CampaignJob> = jobs.into_iter().map(|j| j.inner).collect();
     let rows = py
         .detach(move || {
@@ -718,7 +747,11 @@ impl InnerLoop {
         let il = s.build_inner_loop().map_err(value_err)?;
         Ok(Self {
             inner: Mutex::new(il),
-            limits: (p.surge_force_max, p.surge_force_reverse_max, p.yaw_torque_max),
+            limits: (
+                p.surge_force_max,
+                p.surge_force_reverse_max,
+                p.yaw_torque_max,
+            ),
             dt: s.rates.inner_dt,
         })
     }
