@@ -389,6 +389,17 @@ fn components<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
 // ---------------------------------------------------------------------------------------------
 // One run
 
+/// What [`run`] returns: the scenario that ran, the column names, one buffer per column, the summary.
+type RunOutput<'py> = (
+    Scenario,
+    Vec<&'static str>,
+    Vec<Bound<'py, PyByteArray>>,
+    Bound<'py, PyAny>,
+);
+
+/// A job's overrides as Python values, `[(field, value), …]`.
+type Overrides<'py> = Vec<(String, Bound<'py, PyAny>)>;
+
 /// Run `scenario` as `vrpg run` does (overrides as its flags), in memory, without the GIL. Returns
 /// `(scenario, columns, buffers, summary)`: the scenario that ran (overrides applied), the time-series
 /// column names, one native-endian float64 buffer per column (NaN for an empty CSV cell) and the
@@ -406,12 +417,7 @@ fn run<'py>(
     duration: Option<f64>,
     seed: Option<u64>,
     allow_large: bool,
-) -> PyResult<(
-    Scenario,
-    Vec<&'static str>,
-    Vec<Bound<'py, PyByteArray>>,
-    Bound<'py, PyAny>,
-)> {
+) -> PyResult<RunOutput<'py>> {
     let overrides = vrp_study::single::RunOverrides {
         guidance,
         inner_loop,
@@ -492,7 +498,7 @@ impl Job {
 
     /// The overrides, `[(field, value), …]`.
     #[getter]
-    fn overrides<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
+    fn overrides<'py>(&self, py: Python<'py>) -> PyResult<Overrides<'py>> {
         self.inner
             .overrides
             .iter()
@@ -522,10 +528,7 @@ impl Job {
     /// back unchanged.
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (Scenario, Vec<(String, Bound<'py, PyAny>)>),
-    )> {
+    ) -> PyResult<(Bound<'py, PyAny>, (Scenario, Overrides<'py>))> {
         let me = slf.get();
         Ok((
             slf.get_type().into_any(),

@@ -183,7 +183,9 @@ pub fn run_in_memory(scn: &Scenario, allow_large: bool, lift: &str) -> Result<In
 
 /// The samples column by column ([`crate::output::CSV_COLUMNS`] order), `NaN` for an empty cell.
 pub fn columns(samples: &[Sample]) -> Vec<Vec<f64>> {
-    let mut cols = vec![Vec::with_capacity(samples.len()); N_COLUMNS];
+    let mut cols: Vec<Vec<f64>> = (0..N_COLUMNS)
+        .map(|_| Vec::with_capacity(samples.len()))
+        .collect();
     for s in samples {
         for (c, v) in cols.iter_mut().zip(crate::output::sample_values(s)) {
             c.push(v.unwrap_or(f64::NAN));
