@@ -4,7 +4,7 @@ indices per run, then the mean steady-state cross-track error per law and speed.
 The same code runs on a SLURM or PBS cluster: replace LocalCluster by dask_jobqueue's SLURMCluster
 (docs/python.md, "On a cluster").
 
-Run:  python examples/campaign_dask.py [--workers 2] [--duration 370]
+Run:  python python/examples/campaign_dask.py [--workers 2] [--duration 370]
 """
 
 import argparse

@@ -13,7 +13,7 @@ into [-pi, pi). The loop is stepped as the simulator steps (docs/guidance-system
 the guidance system runs every guidance period with the true pose and ground velocity, the inner loop
 every inner period, then the plant integrates. A vehicle's own loop would do the same with its sensors.
 
-Run:  python examples/closed_loop.py [--duration 60]
+Run:  python python/examples/closed_loop.py [--duration 60]
 """
 
 import argparse

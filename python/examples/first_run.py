@@ -1,7 +1,7 @@
 """A first run: the paper's scenario (i) (constant current, LNMPC + AEKF, NASMC inner loop) and a
 baseline, their indices side by side, and the cross-track error as a pandas frame.
 
-Run:  python examples/first_run.py [--duration 370]
+Run:  python python/examples/first_run.py [--duration 370]
 """
 
 import argparse

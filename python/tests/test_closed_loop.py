@@ -1,4 +1,4 @@
-"""A closed loop with a plant written in numpy (examples/closed_loop.py: Fossen's 3-DOF equations typed
+"""A closed loop with a plant written in numpy (python/examples/closed_loop.py: Fossen's 3-DOF equations typed
 in numpy) around `GuidanceSystem` and `InnerLoop`, stepped as the simulator steps, follows the core's
 trajectory — the `vrpg run` timeseries.csv of the same scenario — to <= 1e-6 m over 60 s."""
 

@@ -5,7 +5,7 @@
 #   1. names one of the design notes that lived outside the repository ("paper-notes", "ocp-facts",
 #      a session's "issue-N note"), or a path into a sibling checkout ("../shared", "shared/design"), or
 #   2. names a Markdown file (`*.md`) or a repository path under docs/, scripts/, examples/, crates/,
-#      tests/, benches/, src/ or fuzz/ that is not in the repository. A name is resolved against the
+#      tests/, benches/, src/ or fuzz/ (each also under python/) that is not in the repository. A name is resolved against the
 #      repository root, the citing file's folder, every crate (crates/NAME/) and docs/. Names of files
 #      that vrpg *writes* (listed in `generated` below) are not citations and are skipped.
 # This script is exempt from (1) (it has to spell the names). Run from anywhere: `bash scripts/check/references.sh`.
@@ -47,7 +47,7 @@ norm() {
     echo "${out[*]}"
 }
 
-pattern='[A-Za-z0-9_./-]*[A-Za-z0-9_-]\.md|(\.\./)*(docs|scripts|examples|crates|tests|benches|src|fuzz)/[A-Za-z0-9_./-]*[A-Za-z0-9_]\.(md|rs|py|sh|toml|json|txt)'
+pattern='[A-Za-z0-9_./-]*[A-Za-z0-9_-]\.md|(\.\./)*(python/)?(docs|scripts|examples|crates|tests|benches|src|fuzz)/[A-Za-z0-9_./-]*[A-Za-z0-9_]\.(md|rs|py|sh|toml|json|txt)'
 while IFS= read -r line; do
     file=${line%%:*}
     rest=${line#*:}
