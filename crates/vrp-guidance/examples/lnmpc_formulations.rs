@@ -32,7 +32,11 @@ thread_local! {
 
 fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
     let mut s = LnmpcSettings::default();
-    let spec = spec.split(',').filter(|kv| !kv.starts_with("vc=")).collect::<Vec<_>>().join(",");
+    let spec = spec
+        .split(',')
+        .filter(|kv| !kv.starts_with("vc="))
+        .collect::<Vec<_>>()
+        .join(",");
     for kv in spec.split(',').filter(|x| !x.is_empty()) {
         let (k, v) = kv.split_once('=').unwrap_or((kv, ""));
         let num = || v.parse::<f64>();
@@ -56,7 +60,11 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
     Ok(s)
 }
 
-fn run(preset: &str, law: &str, lnmpc: Option<&LnmpcSettings>) -> Result<RunMetrics, Box<dyn Error>> {
+fn run(
+    preset: &str,
+    law: &str,
+    lnmpc: Option<&LnmpcSettings>,
+) -> Result<RunMetrics, Box<dyn Error>> {
     run_dump(preset, law, lnmpc, None)
 }
 
@@ -81,7 +89,8 @@ fn run_dump(
     sim.run_for(sc.duration, &mut rec)?;
     if let Some(path) = dump {
         use std::fmt::Write;
-        let mut f = String::from("t,u_ref,r_ref,tau_x,tau_n,x_e,y_e,psi_e,clf_active,iterations,u,r\n");
+        let mut f =
+            String::from("t,u_ref,r_ref,tau_x,tau_n,x_e,y_e,psi_e,clf_active,iterations,u,r\n");
         for x in &rec.samples {
             writeln!(
                 f,
@@ -102,13 +111,18 @@ fn run_dump(
         }
         std::fs::write(path, f)?;
     }
-    Ok(RunMetrics::compute(&rec.samples, &MetricsSettings::default())?)
+    Ok(RunMetrics::compute(
+        &rec.samples,
+        &MetricsSettings::default(),
+    )?)
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
     let mut specs: Vec<String> = std::env::args().skip(1).collect();
     // `vc=V` as an argument of its own: every run at current speed V (m/s) instead of the presets' 0.3.
-    let vc: Option<f64> = specs.iter().find_map(|a| a.strip_prefix("vc=")?.parse().ok());
+    let vc: Option<f64> = specs
+        .iter()
+        .find_map(|a| a.strip_prefix("vc=")?.parse().ok());
     specs.retain(|a| !a.starts_with("vc="));
     VC.with(|c| c.set(vc));
     if specs.is_empty() {
@@ -116,7 +130,10 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     println!("| candidate | scenario | RMS Δu_ref (m/s) | max Δu_ref (m/s) | steps Δu_ref>0.1 | RMS Δτ_X (N) | ×VRP-PI | RMS Δτ_N (N·m) | τ_X sat (%) | IAE x+y (s) | p50 solve (µs) | fallbacks |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for (preset, key) in [("paper-constant-current", "i"), ("paper-varying-current", "ii")] {
+    for (preset, key) in [
+        ("paper-constant-current", "i"),
+        ("paper-varying-current", "ii"),
+    ] {
         let pi = run(preset, "vrp-pi", None)?;
         let row = |name: &str, m: &RunMetrics| {
             println!(

@@ -580,7 +580,7 @@ mod tests {
         assert_eq!((m.chatter_rms_dtau_x, m.chatter_max_dtau_x), (0.0, 0.0));
         close(m.chatter_rms_dtau_n, 40.0, 1e-12);
         assert_eq!(m.chatter_jumps_tau_n, 1.0); // 40 > 12 N·m every step
-        // A run shorter than the transient keeps its last step.
+                                                // A run shorter than the transient keeps its last step.
         let short = RunMetrics::compute(&s[..50], &MetricsSettings::default()).unwrap();
         assert_eq!(short.chatter_steps, 1);
     }

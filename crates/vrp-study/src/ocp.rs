@@ -15,7 +15,8 @@ use crate::error::Result;
 use serde::{Deserialize, Serialize};
 use vrp_guidance::guidance::{InputBox, LyapunovGains};
 use vrp_guidance::solver::{
-    ClfMode, CostForm, Formulation, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolverMode,
+    ClfMode, CostForm, Formulation, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams,
+    OcpProblem, SolverMode,
 };
 
 /// `settings` of the input file; every key optional (`docs/ocp-json.md` lists units, ranges and

@@ -57,7 +57,9 @@ impl Role {
         match self {
             Role::Pi => "baseline of the paper (VRP-PI)",
             Role::Lnmpc => "method of the paper (LNMPC, smooth formulation)",
-            Role::LnmpcPaper => "method of the paper, Eq. (39) exactly (scenario runs and sweeps, no verdict)",
+            Role::LnmpcPaper => {
+                "method of the paper, Eq. (39) exactly (scenario runs and sweeps, no verdict)"
+            }
             Role::AoLos => "baseline of the paper (AO-LOS)",
             Role::Extra => "extra (scenario runs only, no verdict)",
         }
@@ -661,13 +663,22 @@ mod tests {
         let base = Scenario::preset("paper-varying-current").unwrap();
         let paper = p.iter().find(|c| c.role == Role::LnmpcPaper).unwrap();
         let ours = p.iter().find(|c| c.role == Role::Lnmpc).unwrap();
-        assert_eq!((paper.label.as_str(), ours.label.as_str()), ("LNMPC (paper)", "LNMPC"));
+        assert_eq!(
+            (paper.label.as_str(), ours.label.as_str()),
+            ("LNMPC (paper)", "LNMPC")
+        );
         for c in [paper, ours] {
             assert_eq!((c.law.as_str(), c.observer.as_str()), ("lnmpc", "aekf"));
         }
         let (a, b) = (paper.apply(&base).unwrap(), ours.apply(&base).unwrap());
-        assert_eq!(a.guidance.lnmpc, vrp_guidance::solver::LnmpcSettings::paper());
-        assert_eq!(b.guidance.lnmpc, vrp_guidance::solver::LnmpcSettings::default());
+        assert_eq!(
+            a.guidance.lnmpc,
+            vrp_guidance::solver::LnmpcSettings::paper()
+        );
+        assert_eq!(
+            b.guidance.lnmpc,
+            vrp_guidance::solver::LnmpcSettings::default()
+        );
         // Sweeps take both LNMPCs, the Monte Carlo only the verdicts' three.
         let st = Study::new(StudySettings::quick(), paper_set(false)).unwrap();
         let in_group = |g: Group, r: Role| {

@@ -38,8 +38,7 @@ fn known_colour(scenario: &Scenario) -> Option<(String, [u8; 3])> {
         .into_iter()
         .find(|c| {
             c.law == scenario.guidance.law
-                && c
-                    .apply(scenario)
+                && c.apply(scenario)
                     .is_ok_and(|s| s.guidance == scenario.guidance)
         })
         .map(|c| (c.label, c.colour))

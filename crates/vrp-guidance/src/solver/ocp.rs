@@ -556,7 +556,13 @@ mod tests {
         let prev = [[0.3, 0.05]];
         prob.prev_inputs = &prev;
         let u: Vec<f64> = (0..2 * n)
-            .map(|i| if i % 2 == 0 { 0.1 * i as f64 } else { -0.02 * i as f64 })
+            .map(|i| {
+                if i % 2 == 0 {
+                    0.1 * i as f64
+                } else {
+                    -0.02 * i as f64
+                }
+            })
             .collect();
         let (w, dq) = ([0.7, 3.0], [10.0, 20.0, 1.0]);
         let smooth = LnmpcSettings {
@@ -586,7 +592,10 @@ mod tests {
         for x in &st[..n] {
             expect += dt * (dq[0] * x[0] * x[0] + dq[1] * x[1] * x[1] + dq[2] * x[2] * x[2]);
         }
-        assert!((diff - expect).abs() < 1e-10 * (1.0 + expect), "{diff} vs {expect}");
+        assert!(
+            (diff - expect).abs() < 1e-10 * (1.0 + expect),
+            "{diff} vs {expect}"
+        );
         // With zero added weights the smooth objective is the paper's, to the bit.
         let zero = LnmpcSettings {
             increment_weight: [0.0; 2],

@@ -974,7 +974,7 @@ mod tests {
                 chi0: [2.0, -1.5, 0.4],
                 psid_dot: &psid,
                 params: OcpParams::default(),
-                prev_inputs: &prev,
+                prev_inputs: prev,
             };
             let mut rng = Rng::new(11);
             for k in 0..n {
