@@ -26,6 +26,13 @@ Usage (the committed fixtures):
   python3 scripts/reference/ocp_ipopt.py --clf first off
   python3 scripts/reference/ocp_ipopt.py --clf all --max-iter 500 \
       --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_clf_all.json
+  python3 scripts/reference/ocp_ipopt.py --far 1000 \
+      --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_far.json
+
+--far N: N seeded states far from the path (x_e, y_e uniform in [-10, 10] m, psi_e in [-pi/2, pi/2]),
+both cost forms, clf = first, psi_d_dot = U_d/30, three starts per state (auxiliary-law rollout, steady
+input, zeros); only the best cost, its first input and the distinct local
+minima are written (a compact fixture for the Rust far-state test).
 """
 import argparse
 import json
@@ -187,13 +194,57 @@ def states(seed=2026, n_random=30, n_near=6):
     return out
 
 
+def far_states(n, seed=11):
+    """The far-from-path states: x_e, y_e uniform in [-10, 10] m, psi_e uniform in [-pi/2, pi/2]."""
+    rng = np.random.default_rng(seed)
+    return [[float(rng.uniform(-10, 10)), float(rng.uniform(-10, 10)),
+             float(rng.uniform(-math.pi / 2, math.pi / 2))] for _ in range(n)]
+
+
+def main_far(a):
+    """Both cost forms state by state (so a partial run covers both), written every 50 states."""
+    sts = far_states(a.far)
+    s = dict(BASE)
+    psid = s["ud"] / 30.0
+    forms = ("paper", "deviation")
+    result = dict(generator="scripts/reference/ocp_ipopt.py --far", casadi=ca.__version__, ipopt_tol=1e-10,
+                  base_settings=BASE, clf="first", psid_dot=psid, starts=["aux", "steady", "zeros"],
+                  cases=[dict(cost_form=c, solutions=[]) for c in forms])
+    ocps = [Ocp(s, c, "first", psid, a.max_iter) for c in forms]
+    rng = np.random.default_rng(13)
+    t0 = time.perf_counter()
+    for i, chi0 in enumerate(sts):
+        for ocp, case in zip(ocps, result["cases"]):
+            runs = [(name, ocp.solve(chi0, useq)) for name, useq in ocp.starts(chi0, rng)]
+            good = [(n, r) for n, r in runs if r["ok"]] or runs
+            best_name, best = min(good, key=lambda nr: nr[1]["J"])
+            minima = sorted({round(r["J"], 9) for _, r in good})
+            distinct = [m for j, m in enumerate(minima) if j == 0 or abs(m - minima[j - 1]) > 1e-6 * max(1.0, abs(m))]
+            case["solutions"].append(dict(state=chi0, cost=best["J"], first_input=best["U"][0].tolist(),
+                                          ok=best["ok"], best_start=best_name, local_minima=distinct,
+                                          aux_start_cost=runs[0][1]["J"],
+                                          ipopt_ms_aux_start=1e3 * runs[0][1]["time_s"]))
+        if (i + 1) % 50 == 0 or i + 1 == len(sts):
+            with open(a.out, "w") as f:
+                json.dump(result, f, separators=(",", ":"))
+            print(f"{i + 1}/{len(sts)} states, {time.perf_counter() - t0:.0f} s", flush=True)
+    for case in result["cases"]:
+        sols = case["solutions"]
+        print(f"{case['cost_form']}: {sum(1 for x in sols if x['ok'])}/{len(sols)} ok, "
+              f"{sum(1 for x in sols if len(x['local_minima']) > 1)} with several local minima")
+    print("wrote", a.out)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=DEFAULT_OUT)
     ap.add_argument("--quick", action="store_true", help="5 states only (smoke test)")
     ap.add_argument("--clf", nargs="+", default=["first", "all", "off"], help="CLF options to run")
     ap.add_argument("--max-iter", type=int, default=3000, help="IPOPT iteration limit")
+    ap.add_argument("--far", type=int, default=0, help="N far-from-path states (see the module docs)")
     a = ap.parse_args()
+    if a.far:
+        return main_far(a)
     sts = states()
     if a.quick:
         sts = sts[:5]

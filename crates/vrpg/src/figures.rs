@@ -748,7 +748,7 @@ fn line(c: &ControllerSpec, pts: Vec<(f64, f64)>) -> Line {
         scatter: false,
         // The paper's exact LNMPC is drawn before ours and wider, so where the two coincide (most
         // of every trajectory) it shows as a light halo around ours instead of vanishing under it.
-        width: if c.role == Role::LnmpcPaper { 4.5 } else { 2.0 },
+        width: if c.role == Role::LnmpcPaper { 3.0 } else { 2.0 },
         wrap_jump: None,
     }
 }
@@ -872,8 +872,11 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 fn sideslip_plot(runs: &[ScenarioRun<'_>], kind: CurrentKind, fig: u32) -> Plot {
     let est = |x: &Sample| x.beta_hat.or(x.guidance.beta_estimate);
     let title = format!("Fig. {fig}: sideslip under {}", kind.words());
+    // The paper's exact LNMPC runs the same AEKF as ours (its β̂ differs only by the slightly different
+    // path): its lines would double every LNMPC line here, so this figure shows ours only.
     let with_estimate: Vec<&ScenarioRun<'_>> = runs
         .iter()
+        .filter(|r| r.c.role != Role::LnmpcPaper)
         .filter(|r| r.s.iter().any(|x| est(x).is_some()))
         .collect();
     if with_estimate.is_empty() {
@@ -988,7 +991,7 @@ fn sideslip_plot(runs: &[ScenarioRun<'_>], kind: CurrentKind, fig: u32) -> Plot 
             "Fig. {fig}: sideslip under {}: (a) estimated β̂ (solid) and the true crab angle β = atan2(v, u) (dashed); \
              (b) β̂ against (dotted) β passed through a first-order low-pass at the estimator's forgetting rate ρ_β \
              (in steady state β̂ tracks that signal, not β: faster changes of β are beyond the observer's bandwidth); \
-             (c) their difference. {}",
+             (c) their difference (the paper's exact LNMPC, with the same AEKF, is left out). {}",
             kind.words(),
             notes.join("; ")
         ),

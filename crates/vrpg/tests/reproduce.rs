@@ -353,8 +353,8 @@ fn parse_hex(s: &str) -> [f64; 3] {
 ///   series' drawn extent and no drawn point (marker radius included);
 /// - every drawn point lies inside its panel's plotting area (nothing is hidden under the axes);
 /// - the PNG is anti-aliased: along every line series, and the reference path in particular, the
-///   pixels include blends of the line colour with the white background (an aliased line has only
-///   the pure colour and white).
+///   pixels include blends of the line colour with what is beneath it — the white background, or
+///   another series where lines overlap (an aliased line has only pure colours).
 fn figure_quality(tree: &BTreeMap<PathBuf, Vec<u8>>, figs: &[serde_json::Value]) {
     let scale = vrpg::figures::PNG_SCALE as f64;
     for f in figs {
@@ -445,20 +445,34 @@ fn figure_quality(tree: &BTreeMap<PathBuf, Vec<u8>>, figs: &[serde_json::Value])
                         .collect(),
                     _ => pts.clone(),
                 };
-                // Anti-aliasing: a pixel within 3 PNG px of the point that is a blend a·c + (1 − a)·white,
-                // 0.15 ≤ a ≤ 0.85, of the series colour c (each channel within 14 levels).
+                // Anti-aliasing: a pixel within 3 PNG px of the point that is a blend a·c + (1 − a)·b,
+                // 0.15 ≤ a ≤ 0.85, of the series colour c with what lies beneath it (each channel within
+                // 14 levels): the white background, or another series of the panel where the lines
+                // overlap (the paper's and our LNMPC share most of their trajectory). An aliased line
+                // still fails: its edge pixels are pure colours, no blend of any two.
                 let c = parse_hex(s["colour"].as_str().unwrap());
-                let blend = |p: [f64; 3]| {
-                    let a: Vec<f64> = (0..3)
-                        .filter(|&i| (255.0 - c[i]).abs() > 40.0)
-                        .map(|i| (255.0 - p[i]) / (255.0 - c[i]))
-                        .collect();
-                    if a.is_empty() {
-                        return false;
-                    }
-                    let a = a.iter().sum::<f64>() / a.len() as f64;
-                    (0.15..=0.85).contains(&a)
-                        && (0..3).all(|i| (a * c[i] + (1.0 - a) * 255.0 - p[i]).abs() <= 14.0)
+                let mut beneath = vec![[255.0; 3]];
+                beneath.extend(
+                    p["series"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|o| parse_hex(o["colour"].as_str().unwrap()))
+                        .filter(|o| (0..3).any(|i| (o[i] - c[i]).abs() > 40.0)),
+                );
+                let blend = |px: [f64; 3]| {
+                    beneath.iter().any(|b| {
+                        let a: Vec<f64> = (0..3)
+                            .filter(|&i| (b[i] - c[i]).abs() > 40.0)
+                            .map(|i| (b[i] - px[i]) / (b[i] - c[i]))
+                            .collect();
+                        if a.is_empty() {
+                            return false;
+                        }
+                        let a = a.iter().sum::<f64>() / a.len() as f64;
+                        (0.15..=0.85).contains(&a)
+                            && (0..3).all(|i| (a * c[i] + (1.0 - a) * b[i] - px[i]).abs() <= 14.0)
+                    })
                 };
                 let d = 1.0 / scale;
                 let window = |q: &[f64; 2], f: &dyn Fn([f64; 3]) -> bool| {

@@ -168,6 +168,83 @@ impl LnmpcSolver {
         self.has_solution
     }
 
+    /// First-order stationarity of the last solution (KKT residual): `‖P_T(−∇J(U))‖∞`, the negative
+    /// gradient projected on the tangent cone `T` of the feasible set at the returned inputs `U`
+    /// (units of J per unit input). It is zero exactly at a KKT point, whatever step size the solver
+    /// used — unlike the fixed-point residual `‖U − Π(U − γ∇J)‖/γ`, which is non-increasing in γ and
+    /// so can be small at a non-stationary point for a large γ. Per stage, `T` is cut out by the
+    /// active bounds (an input within 1e-12 of a bound) and, at stage 0, by the CLF line when
+    /// `a·v₀ ≥ b − 1e-9·(1 + |b|)`; the projection on a 2-D polyhedral cone is exact (the point itself,
+    /// its projection on one constraint line, or the apex, whichever is in the cone and nearest).
+    /// Costs one gradient evaluation; for tests and tools, not called by [`Self::solve`].
+    pub fn kkt_residual(&mut self, prob: &OcpProblem<'_>) -> f64 {
+        let n = self.obj.n;
+        for k in 0..n {
+            self.u_new[2 * k] = self.sol[k][0];
+            self.u_new[2 * k + 1] = self.sol[k][1];
+        }
+        self.obj.cost_grad(
+            &self.u_new,
+            prob,
+            &mut self.states,
+            &mut self.sens,
+            &mut self.grad_new,
+        );
+        let bx = &prob.params.input_box;
+        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let mut worst = 0.0f64;
+        for k in 0..n {
+            let v = self.sol[k];
+            let tol = |x: f64| 1e-12 * (1.0 + x.abs());
+            let mut normals: [[f64; 2]; 3] = [[0.0; 2]; 3];
+            let mut m = 0;
+            let mut push = |nv: [f64; 2]| {
+                normals[m] = nv;
+                m += 1;
+            };
+            if v[0] >= bx.u_max - tol(bx.u_max) {
+                push([1.0, 0.0]);
+            } else if v[0] <= bx.u_min + tol(bx.u_min) {
+                push([-1.0, 0.0]);
+            }
+            if v[1] >= bx.r_max - tol(bx.r_max) {
+                push([0.0, 1.0]);
+            } else if v[1] <= bx.r_min + tol(bx.r_min) {
+                push([0.0, -1.0]);
+            }
+            if k == 0 && self.obj.clf != ClfMode::Off {
+                let (a, b) = half;
+                if a != [0.0; 2] && a[0] * v[0] + a[1] * v[1] >= b - 1e-9 * (1.0 + b.abs()) {
+                    push(a);
+                }
+            }
+            let p = [-self.grad_new[2 * k], -self.grad_new[2 * k + 1]];
+            let normals = &normals[..m];
+            let inside = |d: [f64; 2]| {
+                normals
+                    .iter()
+                    .all(|nv| nv[0] * d[0] + nv[1] * d[1] <= 1e-14)
+            };
+            let mut best = [0.0, 0.0];
+            let mut best_dist = p[0].hypot(p[1]);
+            let mut consider = |c: [f64; 2]| {
+                let dist = (p[0] - c[0]).hypot(p[1] - c[1]);
+                if inside(c) && dist < best_dist {
+                    best = c;
+                    best_dist = dist;
+                }
+            };
+            consider(p);
+            for nv in normals {
+                let nn = nv[0] * nv[0] + nv[1] * nv[1];
+                let t = (nv[0] * p[0] + nv[1] * p[1]) / nn;
+                consider([p[0] - t * nv[0], p[1] - t * nv[1]]);
+            }
+            worst = worst.max(best[0].abs().max(best[1].abs()));
+        }
+        worst
+    }
+
     /// The objective `J` of the settings' problem at a given input sequence (for tests and tools).
     pub fn objective(&mut self, prob: &OcpProblem<'_>, inputs: &[[f64; 2]]) -> f64 {
         for (k, v) in inputs.iter().enumerate().take(self.obj.n) {
@@ -1072,5 +1149,50 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn kkt_residual_is_zero_at_a_solution_and_not_fooled_by_a_corner() {
+        // (a) A solve to a tight tolerance ends at a KKT point: residual ≈ 0.
+        let settings = LnmpcSettings {
+            tolerance: 1e-10,
+            max_iterations: 20_000,
+            ..LnmpcSettings::paper()
+        };
+        let n = settings.horizon_steps;
+        let mut solver = LnmpcSolver::new(settings).unwrap();
+        let psid = vec![0.5 / 30.0; n];
+        let prob = OcpProblem {
+            chi0: [0.3, -0.2, 0.1],
+            psid_dot: &psid,
+            params: OcpParams::default(),
+            prev_inputs: &[],
+        };
+        let out = solver.solve(&prob, InitialGuess::Auxiliary).unwrap();
+        assert_eq!(out.status, SolverStatus::Converged);
+        let at_solution = solver.kkt_residual(&prob);
+        assert!(at_solution < 1e-8, "{at_solution}");
+        // (b) Every input at the box's upper corner (u = 1 m/s, r = 0.2 rad/s) near the path is not a
+        // solution: the paper's cost pulls u down, so −∇J points into the box at every stage. The
+        // fixed-point residual with a large step γ is tiny there (the step just jumps to the other
+        // corner: ‖R‖/γ ≤ 1/γ), the KKT residual is not.
+        let corner = vec![[1.0, 0.2]; n];
+        solver.sol.copy_from_slice(&corner);
+        let kkt = solver.kkt_residual(&prob);
+        assert!(kkt > 1e-2, "{kkt}");
+        let gamma = 1e6;
+        let mut u = vec![0.0; 2 * n];
+        for k in 0..n {
+            u[2 * k] = corner[k][0];
+            u[2 * k + 1] = corner[k][1];
+        }
+        let mut g = vec![0.0; 2 * n];
+        let obj = solver.obj;
+        obj.cost_grad(&u, &prob, &mut solver.states, &mut solver.sens, &mut g);
+        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let (mut ubar, mut r) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+        solver.forward_backward(&u, &g, gamma, &mut ubar, &mut r, &prob, half);
+        let fixed_point = inf_norm(&r) / gamma;
+        assert!(fixed_point < 1e-5, "{fixed_point}");
     }
 }
