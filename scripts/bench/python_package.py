@@ -7,7 +7,8 @@ overhead  Python's cost per run against the CLI: `vrp_guidance.run(PRESET)` in a
           pair-by-pair ratios. Also the one-time cost of `import vrp_guidance` in a fresh interpreter.
 dask      Campaign throughput on a Dask LocalCluster with 2 worker processes against 1 (one thread
           each, processes=True): the same grid of >= 40 runs, cluster start-up excluded, one warm-up
-          campaign per cluster; prints runs per second (median) and the ratio 2 vs 1.
+          campaign per cluster; prints runs per second (median) and the ratio 2 vs 1, and as a reference
+          the same grid in-process on 1 and 2 threads (what the machine gives two CPU-bound threads).
 
 Usage (after `pip install "./python[test]"` and `cargo build --release -p vrpg`):
     python3 scripts/bench/python_package.py overhead [--repeats 9] [--preset paper-constant-current]
@@ -104,6 +105,16 @@ def dask_bench(a):
                     ts.append(time.perf_counter() - t0)
                 times[n] = ts
     assert tables[1].equals(tables[2]), "the rows differ between 1 and 2 workers"
+    # What the machine gives two CPU-bound threads right now (the same grid in-process, rayon, no Dask):
+    # on a shared machine the 2-vs-1 ratio cannot exceed this one.
+    local = {}
+    for n in (1, 2):
+        ts = []
+        for _ in range(a.repeats):
+            t0 = time.perf_counter()
+            vg.campaign(jobs, threads=n)
+            ts.append(time.perf_counter() - t0)
+        local[n] = ts
     med = statistics.median
     print(f"grid of {len(jobs)} runs of {a.preset} ({a.duration} s each), {a.repeats} campaigns per cluster;"
           f" load average {load()}; {os.cpu_count()} CPUs")
@@ -111,6 +122,10 @@ def dask_bench(a):
         print(f"  {n} worker(s): median {med(times[n]):.2f} s per campaign"
               f" ({' '.join(f'{t:.2f}' for t in times[n])}) = {len(jobs) / med(times[n]):.2f} runs/s")
     print(f"  throughput 2 workers vs 1: {med(times[1]) / med(times[2]):.2f}x (rows identical)")
+    for n in (1, 2):
+        print(f"  reference, in-process threads={n}: median {med(local[n]):.2f} s ({' '.join(f'{t:.2f}' for t in local[n])})")
+    print(f"  reference ratio threads 2 vs 1: {med(local[1]) / med(local[2]):.2f}x;"
+          f" Dask 1 worker vs in-process 1 thread: {med(times[1]) / med(local[1]):.3f}")
 
 
 def main():
