@@ -389,21 +389,28 @@ fn components<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
 // ---------------------------------------------------------------------------------------------
 // One run
 
-/// What [`run`] returns: the scenario that ran, the column names, one buffer per column, the summary.
+/// What [`run`] returns: the scenario that ran, the column names, one buffer per column, the summary,
+/// and the LNMPC's predictions (`horizon.csv`'s columns, one buffer each).
 type RunOutput<'py> = (
     Scenario,
     Vec<&'static str>,
     Vec<Bound<'py, PyByteArray>>,
     Bound<'py, PyAny>,
+    Vec<Bound<'py, PyByteArray>>,
 );
+
+/// Native-endian float64 bytes (numpy's `frombuffer(…, float64)`).
+fn f64_bytes(c: &[f64]) -> Vec<u8> {
+    c.iter().flat_map(|x| x.to_ne_bytes()).collect()
+}
 
 /// A job's overrides as Python values, `[(field, value), …]`.
 type Overrides<'py> = Vec<(String, Bound<'py, PyAny>)>;
 
 /// Run `scenario` as `vrpg run` does (overrides as its flags), in memory, without the GIL. Returns
-/// `(scenario, columns, buffers, summary)`: the scenario that ran (overrides applied), the time-series
-/// column names, one native-endian float64 buffer per column (NaN for an empty CSV cell) and the
-/// `summary.json` document.
+/// `(scenario, columns, buffers, summary, horizon)`: the scenario that ran (overrides applied), the
+/// time-series column names, one native-endian float64 buffer per column (NaN for an empty CSV cell),
+/// the `summary.json` document and the `horizon.csv` columns (`t`, `stage`, `x`, `y`, `psi`).
 #[pyfunction]
 #[pyo3(signature = (scenario, guidance=None, inner_loop=None, observer=None, vehicle=None, duration=None, seed=None, allow_large=false))]
 #[allow(clippy::too_many_arguments)]
@@ -427,15 +434,19 @@ fn run<'py>(
         seed,
     };
     let base = scenario.inner.clone();
-    let (ran, cols, summary) = py
+    let (ran, cols, summary, horizon) = py
         .detach(move || -> Result<_, StudyError> {
             let scn = overrides.apply(base)?;
             let r = vrp_study::single::run_in_memory(&scn, allow_large, "allow_large=True")?;
             let cols: Vec<Vec<u8>> = vrp_study::single::columns(&r.samples)
-                .into_iter()
-                .map(|c| c.iter().flat_map(|x| x.to_ne_bytes()).collect())
+                .iter()
+                .map(|c| f64_bytes(c))
                 .collect();
-            Ok((r.scenario, cols, r.summary))
+            let horizon: Vec<Vec<u8>> = vrp_study::horizon::columns(&r.horizon)
+                .iter()
+                .map(|c| f64_bytes(c))
+                .collect();
+            Ok((r.scenario, cols, r.summary, horizon))
         })
         .map_err(to_py_err)?;
     let buffers = cols.iter().map(|b| PyByteArray::new(py, b)).collect();
@@ -444,6 +455,7 @@ fn run<'py>(
         vrp_study::output::CSV_COLUMNS.to_vec(),
         buffers,
         json_to_py(py, &summary)?,
+        horizon.iter().map(|b| PyByteArray::new(py, b)).collect(),
     ))
 }
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import vrp_guidance as vg
-from conftest import cli, cli_run
+from conftest import cli, cli_run, read_csv
 
 
 def assert_same_timeseries(run: vg.Run, header, cols):
@@ -41,6 +41,18 @@ def test_run_equals_cli(vrpg, tmp_path, preset, flags, kwargs):
     assert r.summary == summary
     assert_same_timeseries(r, header, cols)
     assert len(r) == summary["rows"]
+
+
+def test_horizon_equals_the_cli_horizon_csv(vrpg, tmp_path):
+    cli_run(vrpg, tmp_path, "paper-constant-current", "--duration", "20")
+    header, cols = read_csv(tmp_path / "cli" / "paper-constant-current" / "horizon.csv")
+    r = vg.run("paper-constant-current", duration=20)
+    assert header == vg.HORIZON_COLUMNS == list(r.horizon)
+    assert len(cols["t"]) > 0
+    for c in header:
+        assert np.array_equal(r.horizon[c], cols[c]), c
+    # A law that predicts nothing: no predictions (and the CLI writes no horizon.csv).
+    assert len(vg.run("paper-constant-current", duration=5, guidance="vrp-pi").horizon["t"]) == 0
 
 
 def test_a_baseline_over_the_whole_preset(vrpg, tmp_path):

@@ -21,8 +21,12 @@ from ._core import CSV_COLUMNS, GuidanceSystem, InnerLoop, Job, Scenario
 
 __version__: str = _core.__version__
 
+HORIZON_COLUMNS = ["t", "stage", "x", "y", "psi"]
+"""The columns of ``horizon.csv`` and :attr:`Run.horizon`."""
+
 __all__ = [
     "CSV_COLUMNS",
+    "HORIZON_COLUMNS",
     "GuidanceSystem",
     "InnerLoop",
     "Job",
@@ -72,15 +76,27 @@ class Run:
         summary: the ``summary.json`` document (counters, final errors, metrics, vehicle, resolved config).
         metrics: ``summary["metrics"]``: the core's indices (IAE, ISE, steady-state errors, effort,
             saturation, …; solve times excluded), or ``{"not_computed": reason}``.
+        horizon: the LNMPC's predicted trajectories every 5th guidance step, the columns of
+            ``horizon.csv``: ``t`` (s), ``stage`` (k = 0 … N), ``x``, ``y`` (m), ``psi`` (rad); empty arrays for a
+            law that predicts nothing.
     """
 
-    __slots__ = ("scenario", "timeseries", "summary", "metrics")
+    __slots__ = ("scenario", "timeseries", "summary", "metrics", "horizon")
 
-    def __init__(self, scenario: Scenario, timeseries: Dict[str, np.ndarray], summary: Dict[str, Any]):
+    def __init__(
+        self,
+        scenario: Scenario,
+        timeseries: Dict[str, np.ndarray],
+        summary: Dict[str, Any],
+        horizon: Optional[Dict[str, np.ndarray]] = None,
+    ):
         self.scenario = scenario
         self.timeseries = timeseries
         self.summary = summary
         self.metrics: Dict[str, Any] = summary["metrics"]
+        self.horizon: Dict[str, np.ndarray] = horizon or {
+            c: np.empty(0) for c in HORIZON_COLUMNS
+        }
 
     @property
     def columns(self) -> List[str]:
@@ -128,11 +144,12 @@ def run(
     The GIL is released while the run computes. Bad input raises ``ValueError`` with the CLI's message.
     """
     s = _scenario(scenario)
-    ran, columns, buffers, summary = _core.run(
+    ran, columns, buffers, summary, horizon = _core.run(
         s, guidance, inner_loop, observer, vehicle, duration, seed, allow_large
     )
     ts = {c: np.frombuffer(b, dtype=np.float64) for c, b in zip(columns, buffers)}
-    return Run(ran, ts, summary)
+    hz = {c: np.frombuffer(b, dtype=np.float64) for c, b in zip(HORIZON_COLUMNS, horizon)}
+    return Run(ran, ts, summary, hz)
 
 
 def solve_ocp(

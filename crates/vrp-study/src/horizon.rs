@@ -79,6 +79,20 @@ pub fn run_with_horizon<R: Recorder>(
     Ok((*sim.summary(), out))
 }
 
+/// The rows of `horizon.csv` column by column ([`HORIZON_COLUMNS`]: `t`, `stage`, `x`, `y`, `psi`), as
+/// the Python package returns them.
+pub fn columns(steps: &[HorizonStep]) -> [Vec<f64>; 5] {
+    let mut cols: [Vec<f64>; 5] = Default::default();
+    for s in steps {
+        for (k, p) in s.poses.iter().enumerate() {
+            for (c, v) in cols.iter_mut().zip([s.t, k as f64, p[0], p[1], p[2]]) {
+                c.push(v);
+            }
+        }
+    }
+    cols
+}
+
 /// Write `steps` as `horizon.csv` rows (header first).
 pub fn write_csv<W: Write>(mut w: W, steps: &[HorizonStep]) -> std::io::Result<W> {
     writeln!(w, "{}", HORIZON_COLUMNS.join(","))?;
