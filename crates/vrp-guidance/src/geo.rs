@@ -77,6 +77,33 @@ impl Datum {
         Ok([n, e, d])
     }
 
+    /// The inverse of [`Datum::to_ned`]: latitude (deg), longitude (deg, in (−180, 180]) and
+    /// ellipsoidal height (m) of the point `[north, east, down]` (m) of this datum's tangent-plane
+    /// frame (exact, through ECEF; `map_3d`). A simulated vehicle uses it to publish its NED position
+    /// as a GNSS/INS would; `tests/geo_reference.rs`-style round trips hold to 1e-6 m over 10 km. Each
+    /// coordinate must be finite with |value| ≤ 10⁷ m (the error names it).
+    pub fn to_geodetic(&self, ned: [f64; 3]) -> Result<(f64, f64, f64), ConfigError> {
+        for (name, v) in ["north", "east", "down"].iter().zip(ned) {
+            ConfigError::require_in_range(&format!("point {name} (m)"), v, -1e7, 1e7)?;
+        }
+        let (lat, lon, h) = map_3d::ned2geodetic(
+            ned[0],
+            ned[1],
+            ned[2],
+            self.lat,
+            self.lon,
+            self.h,
+            map_3d::Ellipsoid::WGS84,
+        );
+        let mut lon_deg = lon.to_degrees();
+        if lon_deg > 180.0 {
+            lon_deg -= 360.0;
+        } else if lon_deg <= -180.0 {
+            lon_deg += 360.0;
+        }
+        Ok((lat.to_degrees(), lon_deg, h))
+    }
+
     /// Horizontal NED waypoints `[north, east]` (m) of points given as `[longitude, latitude]` (deg,
     /// the GeoJSON order) at height 0, each within [`MAX_DATUM_DISTANCE`] of the datum. `field` names
     /// the source in errors (e.g. `path.waypoints_file`); the index of a bad point is given.
@@ -132,6 +159,22 @@ mod tests {
         assert!((de[1] - n * phi.cos() * 1e-4f64.to_radians()).abs() < 1e-4 && de[0].abs() < 1e-3);
         let up = d.to_ned(44.0, 12.0, 10.0).unwrap();
         assert!((up[2] + 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn to_geodetic_inverts_to_ned() {
+        let d = Datum::new(44.395762, 8.931207, 0.0).unwrap();
+        for ned in [[0.0, 0.0, 0.0], [30.0, -20.0, 0.0], [-9000.0, 7000.0, 5.0]] {
+            let (lat, lon, h) = d.to_geodetic(ned).unwrap();
+            let back = d.to_ned(lat, lon, h).unwrap();
+            for k in 0..3 {
+                assert!((back[k] - ned[k]).abs() < 1e-6, "{ned:?} -> {back:?}");
+            }
+        }
+        // One arc-second of latitude is about 30.9 m at 44 deg (meridian radius, independent formula).
+        let (lat, _, _) = d.to_geodetic([30.87, 0.0, 0.0]).unwrap();
+        assert!(((lat - 44.395762) * 3600.0 - 1.0).abs() < 1e-3, "{lat}");
+        assert!(d.to_geodetic([f64::NAN, 0.0, 0.0]).is_err());
     }
 
     #[test]

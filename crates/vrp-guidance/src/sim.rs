@@ -308,6 +308,32 @@ pub enum SimError {
     },
 }
 
+/// What a guidance system running elsewhere (another process, across a bus) answered at a guidance
+/// instant of [`Simulation::step_remote`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RemoteAnswer {
+    /// The references to apply from this instant on (the last ones received, if none came).
+    pub command: GuidanceCommand,
+    /// The remote guidance system's path parameter ζ, if it publishes it: the recorded VRP errors are
+    /// those of the true pose against `P_d(ζ)`. `None` (or a non-finite value): the simulation's own
+    /// guidance system is stepped with the same measurement as a shadow, for its ζ and β̂ only.
+    pub zeta: Option<f64>,
+    /// The remote observer's β̂ (rad), if published (used with `zeta`).
+    pub beta_hat: Option<f64>,
+    /// Whether the command is the remote system's safe command.
+    pub safe_command: bool,
+}
+
+/// A guidance system the simulated vehicle reaches over a link (e.g. an MQTT broker): the vehicle
+/// hands on its measurement at each guidance instant and applies what comes back.
+pub trait RemoteGuidance {
+    /// At the guidance instant `t` (s): publish what the sensors measured (`None`: nothing was
+    /// delivered at this instant) and return the references to apply. A link that loses the
+    /// connection returns the last references it had (the vehicle's inner loop keeps following
+    /// them, as a real one would); it never fails the run.
+    fn exchange(&mut self, t: f64, measured: Option<&Measurement>) -> RemoteAnswer;
+}
+
 /// Largest initial speed magnitude accepted by [`Simulation::new`] (m/s, rad/s): ground speed ≤ 20
 /// plus a current ≤ 10 gives a relative speed ≤ 30; this leaves margin and keeps the quadratic damping
 /// terms far from overflow.
@@ -522,6 +548,28 @@ impl Simulation {
 
     /// Advance one plant step, recording at guidance instants.
     pub fn step(&mut self, recorder: &mut dyn Recorder) -> Result<(), SimError> {
+        self.advance(recorder, None)
+    }
+
+    /// Advance one plant step with the guidance system elsewhere: at a guidance instant the
+    /// measurement (ideal, or the sensor models') goes to `remote` and its answer is the command; the
+    /// plant, current, sensors, inner loop, recording and checks are those of [`Simulation::step`].
+    /// The recorded errors are the true pose's against the remote's `P_d(ζ)` ([`RemoteAnswer`]); the
+    /// guidance and observer reports are empty (they live in the remote process), and
+    /// [`RunSummary::mission_complete`] is not tracked.
+    pub fn step_remote(
+        &mut self,
+        recorder: &mut dyn Recorder,
+        remote: &mut dyn RemoteGuidance,
+    ) -> Result<(), SimError> {
+        self.advance(recorder, Some(remote))
+    }
+
+    fn advance(
+        &mut self,
+        recorder: &mut dyn Recorder,
+        remote: Option<&mut dyn RemoteGuidance>,
+    ) -> Result<(), SimError> {
         let t = self.time();
         let current = self.current.sample(t);
         let nu = self.state.ground_velocity(current.ned.velocity);
@@ -532,7 +580,58 @@ impl Simulation {
         if let Some(s) = self.sensors.as_mut() {
             s.sample(self.step, t, &eta, &nu);
         }
-        if at_guidance {
+        if let (true, Some(remote)) = (at_guidance, remote) {
+            let measured = match self.sensors.as_mut() {
+                None => Some(ideal_measurement(t, &eta, &nu)),
+                Some(s) => s.measure(self.step, t),
+            };
+            let answer = remote.exchange(t, measured.as_ref());
+            self.command = answer.command;
+            let (zeta, beta_hat) = match answer.zeta.filter(|z| z.is_finite()) {
+                Some(z) => (z, answer.beta_hat.filter(|b| b.is_finite())),
+                None => {
+                    let out = match &measured {
+                        Some(m) => self.system.step(m),
+                        None => self.system.hold(t),
+                    };
+                    let r = out
+                        .map_err(|e| match e {
+                            SystemError::NonFinite { signal, .. } => SimError::NonFinite {
+                                signal,
+                                step: self.step,
+                                t,
+                            },
+                        })?
+                        .report;
+                    (r.zeta, r.beta_hat)
+                }
+            };
+            self.summary.guidance_steps += 1;
+            self.summary.held_steps += measured.is_none() as u64;
+            self.summary.safe_command_steps += answer.safe_command as u64;
+            sample = Some(Sample {
+                t,
+                eta,
+                nu,
+                measured: if self.sensors.is_some() {
+                    measured
+                } else {
+                    None
+                },
+                zeta,
+                pd: self.system.path().eval(zeta).p,
+                errors: self.true_errors(&eta, zeta, beta_hat),
+                beta_true: crab_angle(&nu),
+                beta_hat,
+                command: self.command,
+                tau: Tau::default(),
+                saturated: (false, false),
+                current,
+                guidance: GuidanceReport::default(),
+                observer: None,
+                inner: Default::default(),
+            });
+        } else if at_guidance {
             let (measured, out) = match self.sensors.as_mut() {
                 None => (None, self.system.step(&ideal_measurement(t, &eta, &nu))),
                 Some(s) => match s.measure(self.step, t) {

@@ -17,6 +17,9 @@ use vrpg::outdir::OutputDir;
 use vrpg::outdir::{create_file, write_new_file};
 use vrpg::output::CsvRecorder;
 use vrpg::term::out;
+use vrp_bridge::mqtt::BrokerAddr;
+use vrp_guidance::sim::{RunSummary, Sample};
+use vrp_study::horizon::HorizonStep;
 
 #[derive(Parser)]
 #[command(
@@ -55,6 +58,15 @@ enum Command {
         /// Preset name or TOML file.
         scenario: String,
     },
+    /// Run a scenario's guidance system against a vehicle on its bus: measurements in, references
+    /// out (docs/bridge.md).
+    #[command(subcommand)]
+    Bridge(BridgeCommand),
+    /// The simulator acting as the vehicle on a bus (plant, current, sensors, inner loop), taking
+    /// its references from a bridge; writes timeseries.csv and summary.json as `run` does
+    /// (docs/bridge.md).
+    #[command(name = "sim-vehicle", subcommand)]
+    SimVehicle(SimVehicleCommand),
     /// Solve the LNMPC optimal control problem (Eq. 39) at given states (JSON in, JSON out).
     Ocp {
         /// Input JSON: {"settings": {...}, "psid_dot": w, "states": [[x_e, y_e, psi_e], ...]}; every key
@@ -102,6 +114,99 @@ struct RunArgs {
     /// guidance, inner-loop, observer; VALUE nan, inf, -inf or a number; CALL the zero-based call index.
     #[arg(long = "inject-fault", hide = true)]
     inject_fault: Option<String>,
+}
+
+#[derive(Subcommand)]
+enum BridgeCommand {
+    /// Over an MQTT broker, with a topic map (built-in `blucy` or a file).
+    Mqtt(BridgeMqttArgs),
+}
+
+#[derive(Subcommand)]
+enum SimVehicleCommand {
+    /// Over an MQTT broker, with a topic map (built-in `blucy` or a file).
+    Mqtt(SimVehicleMqttArgs),
+}
+
+#[derive(clap::Args)]
+struct BridgeMqttArgs {
+    /// Preset name or TOML scenario file: the bridge takes its guidance part (path, reference,
+    /// input box, observer, law, rates, mission).
+    scenario: String,
+    /// The broker, HOST:PORT.
+    #[arg(long)]
+    broker: BrokerAddr,
+    /// Topic map: a built-in name (blucy) or a TOML file (docs/bridge.md).
+    #[arg(long, default_value = "blucy")]
+    map: String,
+    /// Override the guidance law (`guidance.law`).
+    #[arg(long, value_parser = registry_values(GUIDANCE_REGISTRY))]
+    guidance: Option<String>,
+    /// Override the sideslip observer (`observer.kind`).
+    #[arg(long, value_parser = registry_values(OBSERVER_REGISTRY))]
+    observer: Option<String>,
+    /// Override the duration (s): the bridge exits when the vehicle's clock reaches it.
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Age (s, by the vehicle's clock) of the newest measurement beyond which the safe command is
+    /// published (default: the guidance system's, 2 s at a 0.1 s period).
+    #[arg(long = "stale-after", allow_negative_numbers = true)]
+    stale_after: Option<f64>,
+    /// Wall-clock seconds without a clock tick after which the safe command is published until the
+    /// clock resumes.
+    #[arg(long = "clock-timeout", default_value_t = 2.0, allow_negative_numbers = true)]
+    clock_timeout: f64,
+    /// MQTT client id (default vrpg-bridge-<pid>).
+    #[arg(long = "client-id")]
+    client_id: Option<String>,
+    /// Also write the final counters as JSON to this file.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct SimVehicleMqttArgs {
+    /// Preset name or TOML scenario file (the same as the bridge's): the vehicle takes the plant,
+    /// current, sensors, inner loop, initial state and duration.
+    scenario: String,
+    /// The broker, HOST:PORT.
+    #[arg(long)]
+    broker: BrokerAddr,
+    /// Topic map: a built-in name (blucy) or a TOML file (docs/bridge.md).
+    #[arg(long, default_value = "blucy")]
+    map: String,
+    /// Output folder; the run goes to DIR/<scenario name>/ (as `vrpg run`).
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Override the duration (s).
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Override the seed (current, sensor noise).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Wall-clock seconds to wait for the bridge's answer at each guidance instant before keeping the
+    /// last references.
+    #[arg(long = "reply-timeout", default_value_t = 1.0, allow_negative_numbers = true)]
+    reply_timeout: f64,
+    /// Wall-clock seconds to wait for the bridge's first answer (re-publishing every second).
+    #[arg(long = "start-timeout", default_value_t = 30.0, allow_negative_numbers = true)]
+    start_timeout: f64,
+    /// Pace simulated time at this multiple of real time (default: as fast as the bridge answers).
+    #[arg(long = "realtime-factor", allow_negative_numbers = true)]
+    realtime_factor: Option<f64>,
+    /// Test tool: faults injected into the published navigation,
+    /// `drop=P,blackout=START+DURATION,garbage=N,nonfinite=N,reorder=N,seed=S` (docs/bridge.md).
+    #[arg(long)]
+    faults: Option<String>,
+    /// MQTT client id (default vrpg-vehicle-<pid>).
+    #[arg(long = "client-id")]
+    client_id: Option<String>,
+    /// Replace an existing run folder (only one vrpg made; see docs/outputs.md).
+    #[arg(long)]
+    force: bool,
+    /// Allow output above the size limit (2 GB; see docs/outputs.md).
+    #[arg(long = "allow-large")]
+    allow_large: bool,
 }
 
 #[derive(clap::Args)]
@@ -203,7 +308,7 @@ fn main() {
             }
             clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
                 note!(
-                    "error: a subcommand is required: reproduce, run, view, ocp, presets, check-config or show (see 'vrpg --help')"
+                    "error: a subcommand is required: reproduce, run, view, ocp, presets, check-config, show, bridge or sim-vehicle (see 'vrpg --help')"
                 );
                 std::process::exit(2);
             }
@@ -252,6 +357,8 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Reproduce(args) => reproduce(args),
         Command::View(args) => view(args),
         Command::Presets => print_out(&presets()),
+        Command::Bridge(BridgeCommand::Mqtt(args)) => bridge_mqtt(args),
+        Command::SimVehicle(SimVehicleCommand::Mqtt(args)) => sim_vehicle_mqtt(args),
         Command::CheckConfig { file, allow_large } => {
             let s = load_scenario(&file)?;
             // A refusal is the one line printed; the physical warnings follow only a file that passes.
@@ -454,7 +561,45 @@ fn run(args: RunArgs) -> Result<()> {
         note!("test hook: injecting {fault:?} into the {component}");
     }
     let mut sim = Simulation::new(parts).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let outdir = OutputDir::claim(&dir, "run", args.force)?;
+    record_run(&scn, &dir, args.force, &mut sim, &mut |sim, tee, stop| {
+        let (summary, horizon) =
+            vrp_study::horizon::run_with_horizon(sim, &scn, scn.duration, &mut &mut *tee, |_| stop())?;
+        Ok(Driven {
+            summary,
+            horizon,
+            extra: None,
+        })
+    })
+}
+
+/// What a run's driver hands back to [`record_run`].
+struct Driven {
+    summary: RunSummary,
+    horizon: Vec<HorizonStep>,
+    /// Added to summary.json under its key.
+    extra: Option<(&'static str, serde_json::Value)>,
+}
+
+/// A run's driver: runs `sim` into the recorder, asking `stop` after every plant step (a failed write
+/// stops the run at once).
+type Driver<'a> = dyn FnMut(
+        &mut Simulation,
+        &mut dyn FnMut(&Sample),
+        &dyn Fn() -> bool,
+    ) -> Result<Driven>
+    + 'a;
+
+/// Everything `vrpg run` writes for one run into `dir`, shared with `vrpg sim-vehicle` (one code
+/// path for the output rules, docs/outputs.md): the folder claimed through `OutputDir`, timeseries.csv
+/// and solver_timing.csv, horizon.csv when there is one, summary.json; committed only when complete.
+fn record_run(
+    scn: &Scenario,
+    dir: &std::path::Path,
+    force: bool,
+    sim: &mut Simulation,
+    drive: &mut Driver<'_>,
+) -> Result<()> {
+    let outdir = OutputDir::claim(dir, "run", force)?;
     note!("scenario {}: {}", scn.name, sim.current().describe());
     note!(
         "vehicle {}, guidance {}, inner loop {}, observer {}, {} s",
@@ -464,7 +609,7 @@ fn run(args: RunArgs) -> Result<()> {
         scn.observer.kind,
         scn.duration
     );
-    print_warnings(&scn);
+    print_warnings(scn);
     let resolved = scn.resolved().map_err(|e| anyhow::anyhow!("{e}"))?;
     let vehicle = sim.plant().params().clone();
     let tmp = outdir.staging();
@@ -490,17 +635,17 @@ fn run(args: RunArgs) -> Result<()> {
         }
     };
     // A failed write (disk full) stops the run at once instead of at the end.
-    let (summary, horizon) =
-        vrp_study::horizon::run_with_horizon(&mut sim, &scn, scn.duration, &mut tee, |_| {
-            failed.get()
-        })
-        .map_err(|e| {
-            anyhow::anyhow!(
-                "run '{}' failed: {e}; nothing written to {}",
-                scn.name,
-                dir.display()
-            )
-        })?;
+    let Driven {
+        summary,
+        horizon,
+        extra,
+    } = drive(sim, &mut tee, &|| failed.get()).map_err(|e| {
+        anyhow::anyhow!(
+            "run '{}' failed: {e:#}; nothing written to {}",
+            scn.name,
+            dir.display()
+        )
+    })?;
     if let Err(e) = rec.flush() {
         let path = if rec.timing_failed() {
             &timing_path
@@ -543,7 +688,7 @@ fn run(args: RunArgs) -> Result<()> {
         ) })
     };
     drop(samples);
-    let json = serde_json::json!({
+    let mut json = serde_json::json!({
         "scenario": scn.name,
         "duration_s": summary.duration,
         "guidance_steps": summary.guidance_steps,
@@ -560,6 +705,9 @@ fn run(args: RunArgs) -> Result<()> {
         "vehicle": vehicle,
         "config": resolved,
     });
+    if let (Some((key, value)), Some(obj)) = (extra, json.as_object_mut()) {
+        obj.insert(key.into(), value);
+    }
     write_new_file(
         &tmp.join("summary.json"),
         (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
@@ -567,6 +715,194 @@ fn run(args: RunArgs) -> Result<()> {
     outdir.commit()?;
     note!("wrote {}", dir.display());
     Ok(())
+}
+
+/// SIGINT and SIGTERM set the returned flag (the bridge and the simulated vehicle poll it).
+fn shutdown_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, flag.clone())
+            .context("cannot install the SIGINT/SIGTERM handler")?;
+    }
+    Ok(flag)
+}
+
+fn require_seconds(flag: &str, v: f64, lo: f64, hi: f64) -> Result<std::time::Duration> {
+    if !(v.is_finite() && (lo..=hi).contains(&v)) {
+        bail!("{flag} {v}: must be in [{lo}, {hi}] s");
+    }
+    Ok(std::time::Duration::from_secs_f64(v))
+}
+
+fn bridge_mqtt(a: BridgeMqttArgs) -> Result<()> {
+    use vrp_bridge::bridge::{guidance_system, scenario_datum, Bridge};
+    use vrp_bridge::mqtt::{run_bridge, BridgeEnd, BridgeRun, MqttLink, RateLog, TickTimes};
+    let mut scn = load_scenario(&a.scenario)?;
+    if let Some(g) = &a.guidance {
+        scn.guidance.law = g.clone();
+    }
+    if let Some(o) = &a.observer {
+        scn.observer.kind = o.clone();
+    }
+    if let Some(d) = a.duration {
+        scn.duration = d;
+    }
+    scn.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let clock_timeout = require_seconds("--clock-timeout", a.clock_timeout, 0.1, 3600.0)?;
+    let map = vrp_bridge::map::TopicMap::load(&a.map)?;
+    let datum = map.datum(scenario_datum(&scn))?;
+    let system = guidance_system(&scn, a.stale_after).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(p) = &a.stats {
+        if p.is_dir() {
+            bail!("--stats {}: is a folder; name a file", p.display());
+        }
+    }
+    let shutdown = shutdown_flag()?;
+    let mut bridge = Bridge::new(system, map, datum);
+    let id = a
+        .client_id
+        .clone()
+        .unwrap_or_else(|| format!("vrpg-bridge-{}", std::process::id()));
+    let mut link = MqttLink::new(
+        &a.broker,
+        &id,
+        bridge.subscriptions(),
+        RateLog::stderr("vrpg bridge: "),
+    );
+    let s = bridge.system().settings();
+    note!(
+        "vrpg bridge: scenario {}, guidance {}, observer {}, map {} on {} (stale after {} s, ends at t = {} s by the vehicle's clock)",
+        scn.name,
+        scn.guidance.law,
+        scn.observer.kind,
+        bridge.map().name,
+        a.broker,
+        s.stale_after,
+        scn.duration
+    );
+    let run = BridgeRun {
+        end_time: scn.duration,
+        shutdown,
+        clock_timeout,
+    };
+    let mut times = TickTimes::default();
+    let end = run_bridge(&mut bridge, &mut link, &run, &mut times)
+        .map_err(|e| anyhow::anyhow!("bridge stopped: {e}"))?;
+    link.close(std::time::Duration::from_secs(2));
+    let pct = |p| vrp_bridge::mqtt::percentile(&times.0, p);
+    let stats = serde_json::json!({
+        "end": format!("{end:?}"),
+        "clock_s": bridge.clock(),
+        "counters": bridge.stats(),
+        "link": link.stats,
+        "tick_processing_us": {"p50": pct(0.5), "p99": pct(0.99), "max": pct(1.0), "ticks": times.0.len()},
+        "peak_rss_kb": vrp_bridge::mqtt::peak_rss_kb(),
+    });
+    note!("vrpg bridge: {} ({})", match end {
+        BridgeEnd::MissionOver => "mission over by the vehicle's clock",
+        BridgeEnd::MissionComplete => "mission complete",
+        BridgeEnd::Signal => "stopped by a signal",
+    }, serde_json::to_string(&stats)?);
+    if let Some(p) = &a.stats {
+        vrpg::outdir::write_file_atomic(p, (serde_json::to_string_pretty(&stats)? + "\n").as_bytes())?;
+    }
+    Ok(())
+}
+
+fn sim_vehicle_mqtt(a: SimVehicleMqttArgs) -> Result<()> {
+    use vrp_bridge::mqtt::{MqttLink, MqttVehicle, RateLog};
+    use vrp_bridge::vehicle::{FaultInjector, NavFaults, VehicleTopics};
+    if a.out.as_os_str().is_empty() {
+        bail!("--out must name a folder (it is empty)");
+    }
+    let mut scn = load_scenario(&a.scenario)?;
+    if let Some(d) = a.duration {
+        scn.duration = d;
+    }
+    if let Some(seed) = a.seed {
+        scn.seed = seed;
+    }
+    scn.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    if scn.name.contains('/') {
+        bail!(
+            "name: {:?} contains '/'; vrpg sim-vehicle uses the name as one folder name inside --out",
+            scn.name
+        );
+    }
+    let reply = require_seconds("--reply-timeout", a.reply_timeout, 0.001, 3600.0)?;
+    let start = require_seconds("--start-timeout", a.start_timeout, 0.001, 3600.0)?;
+    if let Some(f) = a.realtime_factor {
+        if !(f.is_finite() && (1e-3..=1e4).contains(&f)) {
+            bail!("--realtime-factor {f}: must be in [0.001, 10000]");
+        }
+    }
+    let faults = match &a.faults {
+        Some(spec) => Some(NavFaults::parse(spec).map_err(|e| anyhow::anyhow!(e))?),
+        None => None,
+    };
+    let map = vrp_bridge::map::TopicMap::load(&a.map)?;
+    let datum = map.datum(vrp_bridge::bridge::scenario_datum(&scn))?;
+    // Every check before any work (docs/outputs.md).
+    let dir = a.out.join(&scn.name);
+    vrpg::outdir::precheck(&dir, a.force)?;
+    if let Some(w) = limits::run_estimate(&scn).check(a.allow_large)? {
+        note!("{w}");
+    }
+    let mut sim = scn.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let shutdown = shutdown_flag()?;
+    let topics = VehicleTopics::new(map, datum);
+    let id = a
+        .client_id
+        .clone()
+        .unwrap_or_else(|| format!("vrpg-vehicle-{}", std::process::id()));
+    let link = MqttLink::new(
+        &a.broker,
+        &id,
+        topics.subscriptions(),
+        RateLog::stderr("vrpg sim-vehicle: "),
+    );
+    if let Some(f) = &faults {
+        note!("vrpg sim-vehicle: injecting faults into the navigation: {f:?}");
+    }
+    let mut vehicle = MqttVehicle::new(
+        link,
+        topics,
+        faults.map(FaultInjector::new),
+        reply,
+        start,
+        a.realtime_factor,
+        shutdown.clone(),
+    );
+    note!("vrpg sim-vehicle: on {} with map {}", a.broker, a.map);
+    let duration = scn.duration;
+    let plant_dt = scn.rates.plant_dt;
+    record_run(&scn, &dir, a.force, &mut sim, &mut |sim, tee, stop| {
+        let n = (duration / plant_dt).round() as u64;
+        for _ in 0..n {
+            sim.step_remote(&mut &mut *tee, &mut vehicle)?;
+            if stop() {
+                break;
+            }
+            if shutdown.load(std::sync::atomic::Ordering::Relaxed) {
+                bail!("stopped by a signal at t = {:.3} s", sim.time());
+            }
+        }
+        vehicle.finish(sim.time());
+        let pct = |p| vrp_bridge::mqtt::percentile(&vehicle.latency_us, p);
+        let extra = serde_json::json!({
+            "transport": "mqtt",
+            "link": vehicle.stats,
+            "connection": vehicle.link_stats(),
+            "faults": vehicle.fault_counts(),
+            "round_trip_us": {"p50": pct(0.5), "p99": pct(0.99), "max": pct(1.0)},
+        });
+        note!("vrpg sim-vehicle: {}", serde_json::to_string(&extra)?);
+        Ok(Driven {
+            summary: *sim.summary(),
+            horizon: Vec::new(),
+            extra: Some(("bus", extra)),
+        })
+    })
 }
 
 fn view(a: ViewArgs) -> Result<()> {
