@@ -161,7 +161,10 @@ impl Bridge {
         }
         Self {
             heading_rad: map.heading.unit.radians(),
-            yaw_rate_rad: map.yaw_rate.as_ref().map_or(1.0, |r| r.unit.radians_per_second()),
+            yaw_rate_rad: map
+                .yaw_rate
+                .as_ref()
+                .map_or(1.0, |r| r.unit.radians_per_second()),
             heading_ref_unit: map
                 .references
                 .heading_unit
@@ -293,7 +296,10 @@ impl Bridge {
     }
 
     fn measurement(&self, g: &Group) -> Measurement {
-        let (a, b) = (g.values[0].unwrap_or(f64::NAN), g.values[1].unwrap_or(f64::NAN));
+        let (a, b) = (
+            g.values[0].unwrap_or(f64::NAN),
+            g.values[1].unwrap_or(f64::NAN),
+        );
         let (x, y) = if self.geodetic {
             // Out-of-range coordinates become NaN: the system rejects them naming x.
             match self.datum.to_ned(a, b, 0.0) {
@@ -376,7 +382,10 @@ impl Bridge {
             msgs.push((t.clone(), payload::format(r, now, unit)));
         }
         if let (Some(t), Some(h)) = (&refs.heading, self.heading_ref) {
-            msgs.push((t.clone(), payload::format(h / self.heading_ref_unit, now, unit)));
+            msgs.push((
+                t.clone(),
+                payload::format(h / self.heading_ref_unit, now, unit),
+            ));
         }
         if let Some(t) = &diag.zeta {
             msgs.push((t.clone(), payload::format(self.system.zeta(), now, unit)));
@@ -403,7 +412,10 @@ impl Bridge {
             msgs.push((t.clone(), payload::format(sc.r_ref, now, unit)));
         }
         if let (Some(t), Some(h)) = (&refs.heading, self.heading_ref) {
-            msgs.push((t.clone(), payload::format(h / self.heading_ref_unit, now, unit)));
+            msgs.push((
+                t.clone(),
+                payload::format(h / self.heading_ref_unit, now, unit),
+            ));
         }
         if let Some(t) = &self.map.diagnostics.safe_command {
             msgs.push((t.clone(), payload::format(1.0, now, unit)));

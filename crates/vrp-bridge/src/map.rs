@@ -237,7 +237,11 @@ impl TopicMap {
     pub fn parse(name: &str, text: &str) -> Result<Self, MapError> {
         let map: TopicMap = toml::from_str(text).map_err(|e| MapError::Parse {
             name: name.into(),
-            message: e.to_string().split_whitespace().collect::<Vec<_>>().join(" "),
+            message: e
+                .to_string()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" "),
         })?;
         map.validate(name)?;
         Ok(map)
@@ -304,10 +308,16 @@ impl TopicMap {
         let d = &self.diagnostics;
         std::iter::once(r.surge.clone())
             .chain(
-                [&r.yaw_rate, &r.heading, &d.zeta, &d.beta_hat, &d.safe_command]
-                    .into_iter()
-                    .flatten()
-                    .cloned(),
+                [
+                    &r.yaw_rate,
+                    &r.heading,
+                    &d.zeta,
+                    &d.beta_hat,
+                    &d.safe_command,
+                ]
+                .into_iter()
+                .flatten()
+                .cloned(),
             )
             .collect()
     }
@@ -373,12 +383,20 @@ mod tests {
         assert_eq!(m.clock, "clock/timestamp");
         assert_eq!(m.heading.topic, "ib_ins/heading");
         assert_eq!(m.heading.unit, AngleUnit::Degrees);
-        assert!(matches!(m.position(), Position::Geodetic { latitude, .. } if latitude == "ib_ins/navigation/latitude"));
-        assert_eq!(m.references.heading.as_deref(), Some("NGC/pose/psi/reference"));
+        assert!(
+            matches!(m.position(), Position::Geodetic { latitude, .. } if latitude == "ib_ins/navigation/latitude")
+        );
+        assert_eq!(
+            m.references.heading.as_deref(),
+            Some("NGC/pose/psi/reference")
+        );
         assert_eq!(m.inputs().len(), 7);
         let d = m.datum(None).unwrap();
         assert_eq!(d.lat_lon_deg(), (44.395762, 8.931207));
-        assert_eq!(m.datum(Some([10.0, 20.0])).unwrap().lat_lon_deg(), (10.0, 20.0));
+        assert_eq!(
+            m.datum(Some([10.0, 20.0])).unwrap().lat_lon_deg(),
+            (10.0, 20.0)
+        );
     }
 
     #[test]
@@ -387,11 +405,17 @@ mod tests {
         let e = |t: &str| TopicMap::parse("m", t).unwrap_err().to_string();
         let s = e(&blucy.replace("unit = \"deg\"", "unit = \"grad\""));
         assert!(s.contains("grad") && !s.contains('\n'), "{s}");
-        let s = e(&blucy.replace("\"NGC/velocity/body/v/actual\"", "\"NGC/velocity/body/u/actual\""));
+        let s = e(&blucy.replace(
+            "\"NGC/velocity/body/v/actual\"",
+            "\"NGC/velocity/body/u/actual\"",
+        ));
         assert!(s.contains("used twice"), "{s}");
         let s = e(&blucy.replace("ib_ins/heading", "ib_ins/#"));
         assert!(s.contains("wildcards"), "{s}");
-        let s = e(&blucy.replace("longitude = \"ib_ins/navigation/longitude\"", "north = \"x\""));
+        let s = e(&blucy.replace(
+            "longitude = \"ib_ins/navigation/longitude\"",
+            "north = \"x\"",
+        ));
         assert!(s.contains("position"), "{s}");
         let s = e(&blucy.replace("datum = [44.395762, 8.931207]", "datum = [95.0, 0.0]"));
         assert!(s.contains("datum"), "{s}");

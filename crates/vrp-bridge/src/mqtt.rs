@@ -73,7 +73,9 @@ pub struct RateLog {
 
 impl std::fmt::Debug for RateLog {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RateLog").field("prefix", &self.prefix).finish()
+        f.debug_struct("RateLog")
+            .field("prefix", &self.prefix)
+            .finish()
     }
 }
 
@@ -154,7 +156,12 @@ impl std::fmt::Debug for MqttLink {
 impl MqttLink {
     /// A client `client_id` of `broker` that subscribes to `subscriptions` on every connection. No
     /// I/O happens before the first [`MqttLink::poll`].
-    pub fn new(broker: &BrokerAddr, client_id: &str, subscriptions: Vec<String>, log: RateLog) -> Self {
+    pub fn new(
+        broker: &BrokerAddr,
+        client_id: &str,
+        subscriptions: Vec<String>,
+        log: RateLog,
+    ) -> Self {
         let mut opts = MqttOptions::new(client_id, broker.host.clone(), broker.port);
         opts.set_keep_alive(Duration::from_secs(5))
             .set_clean_session(true)
@@ -193,11 +200,16 @@ impl MqttLink {
                     self.backoff = BACKOFF_MIN;
                     if self.stats.connections > 1 {
                         let (b, n) = (&self.broker, self.stats.connections - 1);
-                        self.log
-                            .log("reconnect", || format!("reconnected to {b} (reconnect {n})"));
+                        self.log.log("reconnect", || {
+                            format!("reconnected to {b} (reconnect {n})")
+                        });
                     }
                     for t in &self.subscriptions {
-                        if self.client.try_subscribe(t.clone(), QoS::AtMostOnce).is_err() {
+                        if self
+                            .client
+                            .try_subscribe(t.clone(), QoS::AtMostOnce)
+                            .is_err()
+                        {
                             self.log.log("subscribe", || {
                                 format!("cannot queue the subscription to {t}")
                             });
@@ -239,8 +251,13 @@ impl MqttLink {
         let _ = self.client.try_disconnect();
         let deadline = Instant::now() + timeout;
         while Instant::now() < deadline {
-            match self.conn.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
-                Ok(Ok(Event::Outgoing(rumqttc::Outgoing::Disconnect))) | Ok(Err(_)) | Err(_) => break,
+            match self
+                .conn
+                .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            {
+                Ok(Ok(Event::Outgoing(rumqttc::Outgoing::Disconnect))) | Ok(Err(_)) | Err(_) => {
+                    break
+                }
                 Ok(Ok(_)) => {}
             }
         }
@@ -298,7 +315,9 @@ pub fn run_bridge(
                 for (t, p) in msgs {
                     link.publish(t, p);
                 }
-                times.0.push(t0.elapsed().as_micros().min(u32::MAX as u128) as u32);
+                times
+                    .0
+                    .push(t0.elapsed().as_micros().min(u32::MAX as u128) as u32);
                 if now >= run.end_time - 1e-9 {
                     return Ok(BridgeEnd::MissionOver);
                 }
@@ -435,7 +454,9 @@ impl RemoteGuidance for MqttVehicle {
                 std::thread::sleep(due - now);
             }
         }
-        let burst = measured.map(|m| self.topics.navigation(m)).unwrap_or_default();
+        let burst = measured
+            .map(|m| self.topics.navigation(m))
+            .unwrap_or_default();
         let burst = match self.faults.as_mut() {
             Some(f) => f.apply(t, burst),
             None => burst,
@@ -514,7 +535,10 @@ mod tests {
         assert_eq!((a.host.as_str(), a.port), ("127.0.0.1", 18830));
         let a: BrokerAddr = "[::1]:1883".parse().unwrap();
         assert_eq!(a.host, "::1");
-        assert!("localhost".parse::<BrokerAddr>().unwrap_err().contains("HOST:PORT"));
+        assert!("localhost"
+            .parse::<BrokerAddr>()
+            .unwrap_err()
+            .contains("HOST:PORT"));
         assert!("h:0".parse::<BrokerAddr>().unwrap_err().contains("1-65535"));
         assert!("h:99999".parse::<BrokerAddr>().is_err());
         assert!(":1883".parse::<BrokerAddr>().is_err());
@@ -524,7 +548,8 @@ mod tests {
     fn rate_log_holds_back_repeats_and_counts_them() {
         let lines = Arc::new(Mutex::new(Vec::<String>::new()));
         let l2 = lines.clone();
-        let mut log = RateLog::with_sink("x: ", Box::new(move |s| l2.lock().unwrap().push(s.into())));
+        let mut log =
+            RateLog::with_sink("x: ", Box::new(move |s| l2.lock().unwrap().push(s.into())));
         for i in 0..1000 {
             log.log("a", || format!("event {i}"));
         }
@@ -534,7 +559,10 @@ mod tests {
         // The held-back count is reported with the next line after the interval.
         log.last.get_mut("a").unwrap().0 -= LOG_INTERVAL;
         log.log("a", || "again".into());
-        assert_eq!(lines.lock().unwrap().last().unwrap(), "x: again (999 more like it held back)");
+        assert_eq!(
+            lines.lock().unwrap().last().unwrap(),
+            "x: again (999 more like it held back)"
+        );
     }
 
     #[test]

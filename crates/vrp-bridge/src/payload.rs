@@ -8,7 +8,7 @@
 //! a value or stamp that is not a number, a non-finite or negative stamp, a flag other than an integer)
 //! are a [`PayloadError`] naming the field; a *value* that parses but is NaN or infinite is handed on
 //! unchanged, so that the guidance system's own rules reject the measurement and name the field
-//! (`docs/guidance-system.md`). [`format`] writes the same text, the value in Rust's shortest
+//! (`docs/guidance-system.md`). [`format()`] writes the same text, the value in Rust's shortest
 //! round-trip form (what `%lf` reads back to the same bits; an exponent only for very small or large
 //! values).
 
@@ -67,7 +67,9 @@ pub enum PayloadError {
     #[error("payload is not UTF-8 text")]
     NotText,
     /// Not three or four fields.
-    #[error("payload {text:?} has {found} fields; expected \"<value> <timestamp> <flag> [<std>]\"")]
+    #[error(
+        "payload {text:?} has {found} fields; expected \"<value> <timestamp> <flag> [<std>]\""
+    )]
     Fields {
         /// The payload (cut to 40 characters).
         text: String,
@@ -152,8 +154,8 @@ mod tests {
     #[test]
     fn reads_what_blucy_writes() {
         // `sprintf("%.8lf %llu %d %.8lf", ...)` and the INS bridge's `value + " " + ts + " 1"`.
-        let r = parse(b"1.57079633 123400 1 0.00000000", MS).unwrap();
-        assert_eq!(r.value, 1.57079633);
+        let r = parse(b"1.25000001 123400 1 0.00000000", MS).unwrap();
+        assert_eq!(r.value, 1.25000001);
         assert!((r.stamp - 123.4).abs() < 1e-12 && r.valid);
         let r = parse(b"44.395762 5000 0\0", MS).unwrap();
         assert!(!r.valid && r.stamp == 5.0);
@@ -163,7 +165,7 @@ mod tests {
 
     #[test]
     fn round_trips_bit_for_bit() {
-        for v in [0.1 + 0.2, -1e-300, 1.0 / 3.0, 44.395762123456789, 0.0] {
+        for v in [0.1 + 0.2, -1e-300, 1.0 / 3.0, 44.395762123456, 0.0] {
             let p = format(v, 12.3, MS);
             let r = parse(p.as_bytes(), MS).unwrap();
             assert_eq!(r.value.to_bits(), v.to_bits(), "{p}");

@@ -144,7 +144,10 @@ impl VehicleTopics {
                 .unwrap_or(crate::map::AngleUnit::Radians)
                 .radians();
             if self.heading_ref.stamp.is_some_and(|s| r.stamp > s) {
-                self.prev_heading_ref = Some((self.heading_ref.value, self.heading_ref.stamp.unwrap_or(0.0)));
+                self.prev_heading_ref = Some((
+                    self.heading_ref.value,
+                    self.heading_ref.stamp.unwrap_or(0.0),
+                ));
             }
             self.heading_ref.set(r.value * unit, r.stamp);
         } else if is(&d.zeta) {
@@ -200,7 +203,11 @@ impl VehicleTopics {
         let d = &self.map.diagnostics;
         RemoteAnswer {
             command: self.command,
-            zeta: d.zeta.as_ref().and(self.zeta.stamp).map(|_| self.zeta.value),
+            zeta: d
+                .zeta
+                .as_ref()
+                .and(self.zeta.stamp)
+                .map(|_| self.zeta.value),
             beta_hat: d
                 .beta_hat
                 .as_ref()
@@ -344,8 +351,17 @@ impl FaultInjector {
             let n = self.messages;
             if f.garbage_every > 0 && n.is_multiple_of(f.garbage_every) {
                 self.counts.garbage += 1;
-                let junk = ["garbage", "1.0 abc 1", "", "\u{fffd}\u{fffd}", "1 2 3 4 5 6"];
-                out.push((topic.clone(), junk[(n / f.garbage_every) as usize % junk.len()].into()));
+                let junk = [
+                    "garbage",
+                    "1.0 abc 1",
+                    "",
+                    "\u{fffd}\u{fffd}",
+                    "1 2 3 4 5 6",
+                ];
+                out.push((
+                    topic.clone(),
+                    junk[(n / f.garbage_every) as usize % junk.len()].into(),
+                ));
                 continue;
             }
             if f.nonfinite_every > 0 && n.is_multiple_of(f.nonfinite_every) {
@@ -357,7 +373,10 @@ impl FaultInjector {
             }
             out.push((topic.clone(), payload.clone()));
         }
-        if f.reorder_every > 0 && self.bursts.is_multiple_of(f.reorder_every) && !self.previous.is_empty() {
+        if f.reorder_every > 0
+            && self.bursts.is_multiple_of(f.reorder_every)
+            && !self.previous.is_empty()
+        {
             self.counts.reordered += 1;
             out.extend(self.previous.iter().cloned());
         }
@@ -372,21 +391,29 @@ mod tests {
 
     #[test]
     fn faults_parse_and_refuse_with_the_item_named() {
-        let f = NavFaults::parse("drop=0.2,blackout=100+2,garbage=37,nonfinite=53,reorder=41,seed=3")
-            .unwrap();
+        let f =
+            NavFaults::parse("drop=0.2,blackout=100+2,garbage=37,nonfinite=53,reorder=41,seed=3")
+                .unwrap();
         assert_eq!(f.drop, 0.2);
         assert_eq!(f.blackouts, vec![(100.0, 2.0)]);
-        assert_eq!((f.garbage_every, f.nonfinite_every, f.reorder_every, f.seed), (37, 53, 41, 3));
+        assert_eq!(
+            (f.garbage_every, f.nonfinite_every, f.reorder_every, f.seed),
+            (37, 53, 41, 3)
+        );
         assert!(f.any() && !NavFaults::parse("seed=4").unwrap().any());
         assert!(NavFaults::parse("drop=2").unwrap_err().contains("[0, 1]"));
-        assert!(NavFaults::parse("blackout=5").unwrap_err().contains("START+DURATION"));
+        assert!(NavFaults::parse("blackout=5")
+            .unwrap_err()
+            .contains("START+DURATION"));
         assert!(NavFaults::parse("nope=1").unwrap_err().contains("nope"));
     }
 
     #[test]
     fn injector_drops_about_the_asked_fraction_and_blacks_out() {
         let mut inj = FaultInjector::new(NavFaults::parse("drop=0.2,blackout=10+2").unwrap());
-        let burst: Vec<Outgoing> = (0..5).map(|i| (format!("t{i}"), "1 0 1".to_string())).collect();
+        let burst: Vec<Outgoing> = (0..5)
+            .map(|i| (format!("t{i}"), "1 0 1".to_string()))
+            .collect();
         let mut sent = 0;
         for k in 0..2000 {
             sent += inj.apply(k as f64 * 0.1 + 20.0, burst.clone()).len();

@@ -25,9 +25,11 @@ fn setup(law: &str, stale: Option<f64>) -> (Bridge, VehicleTopics) {
 }
 
 fn value(msgs: &[Outgoing], topic: &str) -> Option<f64> {
-    msgs.iter()
-        .find(|(t, _)| t == topic)
-        .map(|(_, p)| payload::parse(p.as_bytes(), payload::StampUnit::Milliseconds).unwrap().value)
+    msgs.iter().find(|(t, _)| t == topic).map(|(_, p)| {
+        payload::parse(p.as_bytes(), payload::StampUnit::Milliseconds)
+            .unwrap()
+            .value
+    })
 }
 
 /// Feed one instant: the measurement's burst (if any) and the clock tick; return the bridge's answer.
@@ -67,7 +69,10 @@ fn over_the_bus_the_references_are_the_in_process_ones() {
             value(&msgs, "NGC/velocity/body/r/reference").unwrap(),
         );
         // Only round-off of deg <-> rad and lat/lon <-> NED separates the two.
-        assert!((u - want.u_ref).abs() < 1e-6 && (r - want.r_ref).abs() < 1e-6, "k {k}: {u} {r} vs {want:?}");
+        assert!(
+            (u - want.u_ref).abs() < 1e-6 && (r - want.r_ref).abs() < 1e-6,
+            "k {k}: {u} {r} vs {want:?}"
+        );
         let zeta = value(&msgs, "vrpg/guidance/zeta").unwrap();
         assert!((zeta - reference.zeta()).abs() < 1e-12);
     }
@@ -123,7 +128,9 @@ fn stale_by_the_vehicles_clock_gives_the_safe_command_and_the_next_fix_resumes()
     let first = first_safe.expect("the safe command came");
     assert!((first - 3.0).abs() < 1e-9, "first safe tick at {first}");
     let psi_r_held = value(&instant(&mut b, &v, 4.0, None), "NGC/pose/psi/reference").unwrap();
-    assert!(value(&instant(&mut b, &v, 4.1, None), "NGC/pose/psi/reference").unwrap() == psi_r_held);
+    assert!(
+        value(&instant(&mut b, &v, 4.1, None), "NGC/pose/psi/reference").unwrap() == psi_r_held
+    );
     // A fresh fix resumes guidance, the heading reference re-anchored on it.
     let m = pose(42);
     let msgs = instant(&mut b, &v, m.t, Some(&m));
@@ -149,12 +156,19 @@ fn repeated_late_garbage_and_non_finite_messages_are_counted_by_the_systems_reas
     let m2 = pose(2);
     let burst = v.navigation(&m2);
     for (t, p) in &burst {
-        let p = if t == "ib_ins/heading" { "NaN 200 1".to_string() } else { p.clone() };
+        let p = if t == "ib_ins/heading" {
+            "NaN 200 1".to_string()
+        } else {
+            p.clone()
+        };
         b.on_message(t, p.as_bytes());
     }
     b.tick(0.2).unwrap();
     assert_eq!(b.stats().rejected_invalid, 1);
-    assert_eq!(b.take_rejection().map(|r| r.to_string()).as_deref(), Some("psi is not finite or out of range"));
+    assert_eq!(
+        b.take_rejection().map(|r| r.to_string()).as_deref(),
+        Some("psi is not finite or out of range")
+    );
     // A reading flagged not valid is ignored; an unknown topic is counted.
     b.on_message("ib_ins/heading", b"10 300 0");
     b.on_message("some/other/topic", b"1 300 1");
@@ -183,8 +197,21 @@ fn a_latitude_step_is_a_north_step_of_the_meridian_radius() {
     let r = b.system().report();
     // The VRP errors are those of the pose (north, 0, ψ = π/2): compare with an in-process system.
     let mut g = guidance_system(&scenario("lyapunov"), None).unwrap();
-    let want = g.step(&Measurement::pose(0.0, north, 0.0, std::f64::consts::FRAC_PI_2)).unwrap().report;
-    assert!((r.errors.x_e - want.errors.x_e).abs() < 2e-3 && (r.errors.y_e - want.errors.y_e).abs() < 2e-3,
-        "{:?} vs {:?}", r.errors, want.errors);
+    let want = g
+        .step(&Measurement::pose(
+            0.0,
+            north,
+            0.0,
+            std::f64::consts::FRAC_PI_2,
+        ))
+        .unwrap()
+        .report;
+    assert!(
+        (r.errors.x_e - want.errors.x_e).abs() < 2e-3
+            && (r.errors.y_e - want.errors.y_e).abs() < 2e-3,
+        "{:?} vs {:?}",
+        r.errors,
+        want.errors
+    );
     let _ = v;
 }

@@ -4,12 +4,15 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use std::io::Write as _;
 use std::path::PathBuf;
+use vrp_bridge::mqtt::BrokerAddr;
 use vrp_guidance::fault::{Fault, FaultyGuidance, FaultyInnerLoop, FaultyObserver, ZeroObserver};
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::{
     Component, Scenario, GUIDANCE_REGISTRY, INNER_LOOP_REGISTRY, OBSERVER_REGISTRY, PRESETS,
 };
 use vrp_guidance::sim::Simulation;
+use vrp_guidance::sim::{RunSummary, Sample};
+use vrp_study::horizon::HorizonStep;
 use vrpg::config::{load_scenario, one_line};
 use vrpg::limits::{self, MAX_JOBS, MAX_MC_COUNT};
 use vrpg::note;
@@ -17,9 +20,6 @@ use vrpg::outdir::OutputDir;
 use vrpg::outdir::{create_file, write_new_file};
 use vrpg::output::CsvRecorder;
 use vrpg::term::out;
-use vrp_bridge::mqtt::BrokerAddr;
-use vrp_guidance::sim::{RunSummary, Sample};
-use vrp_study::horizon::HorizonStep;
 
 #[derive(Parser)]
 #[command(
@@ -154,7 +154,11 @@ struct BridgeMqttArgs {
     stale_after: Option<f64>,
     /// Wall-clock seconds without a clock tick after which the safe command is published until the
     /// clock resumes.
-    #[arg(long = "clock-timeout", default_value_t = 2.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "clock-timeout",
+        default_value_t = 2.0,
+        allow_negative_numbers = true
+    )]
     clock_timeout: f64,
     /// MQTT client id (default vrpg-bridge-<pid>).
     #[arg(long = "client-id")]
@@ -186,10 +190,18 @@ struct SimVehicleMqttArgs {
     seed: Option<u64>,
     /// Wall-clock seconds to wait for the bridge's answer at each guidance instant before keeping the
     /// last references.
-    #[arg(long = "reply-timeout", default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "reply-timeout",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
     reply_timeout: f64,
     /// Wall-clock seconds to wait for the bridge's first answer (re-publishing every second).
-    #[arg(long = "start-timeout", default_value_t = 30.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "start-timeout",
+        default_value_t = 30.0,
+        allow_negative_numbers = true
+    )]
     start_timeout: f64,
     /// Pace simulated time at this multiple of real time (default: as fast as the bridge answers).
     #[arg(long = "realtime-factor", allow_negative_numbers = true)]
@@ -563,7 +575,9 @@ fn run(args: RunArgs) -> Result<()> {
     let mut sim = Simulation::new(parts).map_err(|e| anyhow::anyhow!("{e}"))?;
     record_run(&scn, &dir, args.force, &mut sim, &mut |sim, tee, stop| {
         let (summary, horizon) =
-            vrp_study::horizon::run_with_horizon(sim, &scn, scn.duration, &mut &mut *tee, |_| stop())?;
+            vrp_study::horizon::run_with_horizon(sim, &scn, scn.duration, &mut &mut *tee, |_| {
+                stop()
+            })?;
         Ok(Driven {
             summary,
             horizon,
@@ -582,12 +596,8 @@ struct Driven {
 
 /// A run's driver: runs `sim` into the recorder, asking `stop` after every plant step (a failed write
 /// stops the run at once).
-type Driver<'a> = dyn FnMut(
-        &mut Simulation,
-        &mut dyn FnMut(&Sample),
-        &dyn Fn() -> bool,
-    ) -> Result<Driven>
-    + 'a;
+type Driver<'a> =
+    dyn FnMut(&mut Simulation, &mut dyn FnMut(&Sample), &dyn Fn() -> bool) -> Result<Driven> + 'a;
 
 /// Everything `vrpg run` writes for one run into `dir`, shared with `vrpg sim-vehicle` (one code
 /// path for the output rules, docs/outputs.md): the folder claimed through `OutputDir`, timeseries.csv
@@ -798,13 +808,20 @@ fn bridge_mqtt(a: BridgeMqttArgs) -> Result<()> {
         "tick_processing_us": {"p50": pct(0.5), "p99": pct(0.99), "max": pct(1.0), "ticks": times.0.len()},
         "peak_rss_kb": vrp_bridge::mqtt::peak_rss_kb(),
     });
-    note!("vrpg bridge: {} ({})", match end {
-        BridgeEnd::MissionOver => "mission over by the vehicle's clock",
-        BridgeEnd::MissionComplete => "mission complete",
-        BridgeEnd::Signal => "stopped by a signal",
-    }, serde_json::to_string(&stats)?);
+    note!(
+        "vrpg bridge: {} ({})",
+        match end {
+            BridgeEnd::MissionOver => "mission over by the vehicle's clock",
+            BridgeEnd::MissionComplete => "mission complete",
+            BridgeEnd::Signal => "stopped by a signal",
+        },
+        serde_json::to_string(&stats)?
+    );
     if let Some(p) = &a.stats {
-        vrpg::outdir::write_file_atomic(p, (serde_json::to_string_pretty(&stats)? + "\n").as_bytes())?;
+        vrpg::outdir::write_file_atomic(
+            p,
+            (serde_json::to_string_pretty(&stats)? + "\n").as_bytes(),
+        )?;
     }
     Ok(())
 }
