@@ -2,9 +2,10 @@
 """Benchmarks of the Python package (docs/python.md). Not a test: timing belongs in benchmarks.
 
 overhead  Python's cost per run against the CLI: `vrp_guidance.run(PRESET)` in a warm interpreter (the
-          call, the arrays, the summary) against `vrpg run PRESET` as a process (release build, start-up
-          and CSV writing included), taken in turn A B A B …; prints both medians and the median of the
-          pair-by-pair ratios. Also the one-time cost of `import vrp_guidance` in a fresh interpreter.
+          call, the arrays, the summary) and in a fresh interpreter per run (`python -c`, import
+          included) against `vrpg run PRESET` as a process (release build, start-up and CSV writing
+          included), taken in turn; prints the medians and the medians of the pair-by-pair ratios. Also
+          the one-time cost of `import vrp_guidance` in a fresh interpreter.
 dask      Campaign throughput on a Dask LocalCluster with 2 worker processes against 1 (one thread
           each, processes=True): the same grid of >= 40 runs, cluster start-up excluded, one warm-up
           campaign per cluster; prints runs per second (median) and the ratio 2 vs 1, and as a reference
@@ -55,14 +56,23 @@ def overhead(a):
             assert len(r) > 0
             return dt
 
-        cli_once(), py_once()  # warm-up (page cache, CPU frequency)
-        cli_t, py_t, ratios = [], [], []
+        def cold_once():
+            # A fresh interpreter per run, as a shell script would call the CLI: import included.
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", f"import vrp_guidance as vg; vg.run({a.preset!r})"], check=True)
+            return time.perf_counter() - t0
+
+        cli_once(), py_once(), cold_once()  # warm-up (page cache, CPU frequency)
+        cli_t, py_t, ratios, cold_t, cold_ratios = [], [], [], [], []
         for _ in range(a.repeats):
             c = cli_once()
             p = py_once()
+            k = cold_once()
             cli_t.append(c)
             py_t.append(p)
+            cold_t.append(k)
             ratios.append(p / c)
+            cold_ratios.append(k / c)
         imp = []
         for _ in range(a.repeats):
             t0 = time.perf_counter()
@@ -81,6 +91,8 @@ def overhead(a):
     print(f"  vrp_guidance.run (warm, in-proc):  median {med(py_t):.3f} s  (min {min(py_t):.3f}, max {max(py_t):.3f})")
     print(f"  ratio Python / CLI, pair by pair:  median {med(ratios):.3f}  (min {min(ratios):.3f}, max {max(ratios):.3f})"
           f"  -> overhead {100 * (med(ratios) - 1):+.1f} %")
+    print(f"  python -c 'vg.run(...)' (process): median {med(cold_t):.3f} s; ratio to the CLI, pair by pair:"
+          f" median {med(cold_ratios):.3f} (min {min(cold_ratios):.3f}, max {max(cold_ratios):.3f})")
     print(f"  one-time `import vrp_guidance` in a fresh interpreter: median {med(imp) - med(base):.3f} s"
           f" beyond the bare interpreter's {med(base):.3f} s")
 
