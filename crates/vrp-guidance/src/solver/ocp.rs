@@ -53,10 +53,10 @@ pub struct OcpProblem<'a> {
     pub psid_dot: &'a [f64],
     /// The other problem data.
     pub params: OcpParams,
-    /// The inputs `[u, r]` applied over the previous guidance periods, **most recent first**
-    /// (`v₋₁, v₋₂`; more are ignored, fewer are allowed, e.g. none at the first step): the smooth
-    /// formulation's input-rate terms reach back to them ([`super::LnmpcSettings::increment_weight`],
-    /// [`super::LnmpcSettings::increment2_weight`]); the paper's formulation ignores them.
+    /// The inputs `[u, r]` applied over the previous guidance periods, **most recent first** (only
+    /// the first, `v₋₁`, is used; none is allowed, e.g. at the first step): the smooth formulation's
+    /// input-rate term reaches back to it ([`super::LnmpcSettings::increment_weight`]); the paper's
+    /// formulation ignores it.
     pub prev_inputs: &'a [[f64; 2]],
 }
 
