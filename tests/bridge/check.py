@@ -33,7 +33,7 @@ def compare(a_dir, b_dir, tol):
         fail(f"{len(a)} rows in process, {len(b)} over the bus")
     ma, mb = tail_mean_abs_ye(a), tail_mean_abs_ye(b)
     rel = abs(mb - ma) / ma
-    print(f"last-100 s mean |y_e|: in process {ma:.6f} m, over the broker {mb:.6f} m, relative difference {rel:.2e} (limit {tol})")
+    print(f"last-100 s mean |y_e|: in process {ma:.6f} m, over the bus {mb:.6f} m, relative difference {rel:.2e} (limit {tol})")
     if not rel <= tol:
         fail(f"relative difference {rel:.3e} above {tol}")
 

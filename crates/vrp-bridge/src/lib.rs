@@ -6,6 +6,7 @@
 //!   transport (all data rules are the guidance system's);
 //! - [`vehicle`] — the simulated vehicle's side: its navigation and clock as messages, the
 //!   references it reads back, injected faults;
+//! - [`ros2`] — ROS 2 over DDS (`rustdds`): Odometry in, Twist out, REP-103 ↔ NED in one place;
 //! - [`mqtt`] — the MQTT transport (`rumqttc`): reconnects with back-off, bounded-rate logging,
 //!   the run loops of `vrpg bridge mqtt` and `vrpg sim-vehicle mqtt`.
 //!
@@ -20,4 +21,5 @@ pub mod bridge;
 pub mod map;
 pub mod mqtt;
 pub mod payload;
+pub mod ros2;
 pub mod vehicle;

@@ -119,12 +119,84 @@ struct RunArgs {
 enum BridgeCommand {
     /// Over an MQTT broker, with a topic map (built-in `blucy` or a file).
     Mqtt(BridgeMqttArgs),
+    /// Over ROS 2 (DDS, no ROS installation): nav_msgs/Odometry in, geometry_msgs/Twist out.
+    Ros2(BridgeRos2Args),
 }
 
 #[derive(Subcommand)]
 enum SimVehicleCommand {
     /// Over an MQTT broker, with a topic map (built-in `blucy` or a file).
     Mqtt(SimVehicleMqttArgs),
+    /// Over ROS 2 (DDS): publishes nav_msgs/Odometry and /clock, takes TwistStamped.
+    Ros2(SimVehicleRos2Args),
+}
+
+#[derive(clap::Args)]
+struct BridgeRos2Args {
+    /// Preset name or TOML scenario file (its guidance part, as `bridge mqtt`).
+    scenario: String,
+    /// DDS domain id (ROS_DOMAIN_ID), 0-232.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+    domain: u16,
+    /// Use only the network interface with this address (repeatable; e.g. 127.0.0.1 for one machine).
+    #[arg(long = "interface")]
+    interfaces: Vec<std::net::IpAddr>,
+    /// Override the guidance law (`guidance.law`).
+    #[arg(long, value_parser = registry_values(GUIDANCE_REGISTRY))]
+    guidance: Option<String>,
+    /// Override the sideslip observer (`observer.kind`).
+    #[arg(long, value_parser = registry_values(OBSERVER_REGISTRY))]
+    observer: Option<String>,
+    /// Override the duration (s): the bridge exits when the vehicle's clock reaches it.
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Age (s, by the vehicle's clock) of the newest measurement beyond which the safe command is out.
+    #[arg(long = "stale-after", allow_negative_numbers = true)]
+    stale_after: Option<f64>,
+    /// Also write the final counters as JSON to this file.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct SimVehicleRos2Args {
+    /// Preset name or TOML scenario file (the same as the bridge's).
+    scenario: String,
+    /// DDS domain id (ROS_DOMAIN_ID), 0-232.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
+    domain: u16,
+    /// Use only the network interface with this address (repeatable; e.g. 127.0.0.1 for one machine).
+    #[arg(long = "interface")]
+    interfaces: Vec<std::net::IpAddr>,
+    /// Output folder; the run goes to DIR/<scenario name>/ (as `vrpg run`).
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Override the duration (s).
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Override the seed (current, sensor noise).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Wall-clock seconds to wait for the bridge's answer at each guidance instant.
+    #[arg(
+        long = "reply-timeout",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
+    reply_timeout: f64,
+    /// Wall-clock seconds to wait for the bridge's first answer (re-publishing every second).
+    #[arg(
+        long = "start-timeout",
+        default_value_t = 30.0,
+        allow_negative_numbers = true
+    )]
+    start_timeout: f64,
+    /// Replace an existing run folder (only one vrpg made; see docs/outputs.md).
+    #[arg(long)]
+    force: bool,
+    /// Allow output above the size limit (2 GB; see docs/outputs.md).
+    #[arg(long = "allow-large")]
+    allow_large: bool,
 }
 
 #[derive(clap::Args)]
@@ -370,6 +442,8 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Presets => print_out(&presets()),
         Command::Bridge(BridgeCommand::Mqtt(args)) => bridge_mqtt(args),
         Command::SimVehicle(SimVehicleCommand::Mqtt(args)) => sim_vehicle_mqtt(args),
+        Command::Bridge(BridgeCommand::Ros2(args)) => bridge_ros2(args),
+        Command::SimVehicle(SimVehicleCommand::Ros2(args)) => sim_vehicle_ros2(args),
         Command::CheckConfig { file, allow_large } => {
             let s = load_scenario(&file)?;
             // A refusal is the one line printed; the physical warnings follow only a file that passes.
@@ -868,6 +942,130 @@ fn sim_vehicle_mqtt(a: SimVehicleMqttArgs) -> Result<()> {
             "link": vehicle.stats,
             "connection": vehicle.link_stats(),
             "faults": vehicle.fault_counts(),
+            "round_trip_us": {"p50": pct(0.5), "p99": pct(0.99), "max": pct(1.0)},
+        });
+        note!("vrpg sim-vehicle: {}", serde_json::to_string(&extra)?);
+        Ok(Driven {
+            summary: *sim.summary(),
+            horizon: Vec::new(),
+            extra: Some(("bus", extra)),
+        })
+    })
+}
+
+fn bridge_ros2(a: BridgeRos2Args) -> Result<()> {
+    use vrp_bridge::ros2::{run_bridge, Ros2Core, Ros2Node, Ros2Topics, Side};
+    let mut scn = load_scenario(&a.scenario)?;
+    if let Some(g) = &a.guidance {
+        scn.guidance.law = g.clone();
+    }
+    if let Some(o) = &a.observer {
+        scn.observer.kind = o.clone();
+    }
+    if let Some(d) = a.duration {
+        scn.duration = d;
+    }
+    scn.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let system = vrp_bridge::bridge::guidance_system(&scn, a.stale_after)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(p) = &a.stats {
+        if p.is_dir() {
+            bail!("--stats {}: is a folder; name a file", p.display());
+        }
+    }
+    let shutdown = shutdown_flag()?;
+    let mut node = Ros2Node::new(
+        a.domain,
+        &a.interfaces,
+        &Ros2Topics::default(),
+        Side::Bridge,
+    )?;
+    let mut core = Ros2Core::new(system);
+    note!(
+        "vrpg bridge: scenario {}, guidance {}, observer {}, ROS 2 domain {} (/odom in, /cmd_vel and /cmd_vel_stamped out; ends at t = {} s by /clock)",
+        scn.name,
+        scn.guidance.law,
+        scn.observer.kind,
+        a.domain,
+        scn.duration
+    );
+    let mut times = Vec::new();
+    let end = run_bridge(&mut core, &mut node, scn.duration, &shutdown, &mut times)
+        .map_err(|e| anyhow::anyhow!("bridge stopped: {e}"))?;
+    // Give the last writes time to leave.
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let pct = |p| vrp_bridge::mqtt::percentile(&times, p);
+    let stats = serde_json::json!({
+        "end": format!("{end:?}"),
+        "counters": core.stats(),
+        "tick_processing_us": {"p50": pct(0.5), "p99": pct(0.99), "max": pct(1.0), "ticks": times.len()},
+        "peak_rss_kb": vrp_bridge::mqtt::peak_rss_kb(),
+    });
+    note!("vrpg bridge: {end:?} ({})", serde_json::to_string(&stats)?);
+    if let Some(p) = &a.stats {
+        vrpg::outdir::write_file_atomic(
+            p,
+            (serde_json::to_string_pretty(&stats)? + "\n").as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
+fn sim_vehicle_ros2(a: SimVehicleRos2Args) -> Result<()> {
+    use vrp_bridge::ros2::{Ros2Node, Ros2Topics, Ros2Vehicle, Side};
+    if a.out.as_os_str().is_empty() {
+        bail!("--out must name a folder (it is empty)");
+    }
+    let mut scn = load_scenario(&a.scenario)?;
+    if let Some(d) = a.duration {
+        scn.duration = d;
+    }
+    if let Some(seed) = a.seed {
+        scn.seed = seed;
+    }
+    scn.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    if scn.name.contains('/') {
+        bail!(
+            "name: {:?} contains '/'; vrpg sim-vehicle uses the name as one folder name inside --out",
+            scn.name
+        );
+    }
+    let reply = require_seconds("--reply-timeout", a.reply_timeout, 0.001, 3600.0)?;
+    let start = require_seconds("--start-timeout", a.start_timeout, 0.001, 3600.0)?;
+    let dir = a.out.join(&scn.name);
+    vrpg::outdir::precheck(&dir, a.force)?;
+    if let Some(w) = limits::run_estimate(&scn).check(a.allow_large)? {
+        note!("{w}");
+    }
+    let mut sim = scn.build().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let shutdown = shutdown_flag()?;
+    let node = Ros2Node::new(
+        a.domain,
+        &a.interfaces,
+        &Ros2Topics::default(),
+        Side::Vehicle,
+    )?;
+    let mut vehicle = Ros2Vehicle::new(node, reply, start, shutdown.clone());
+    note!("vrpg sim-vehicle: ROS 2 domain {}", a.domain);
+    let duration = scn.duration;
+    let plant_dt = scn.rates.plant_dt;
+    record_run(&scn, &dir, a.force, &mut sim, &mut |sim, tee, stop| {
+        let n = (duration / plant_dt).round() as u64;
+        for _ in 0..n {
+            sim.step_remote(&mut &mut *tee, &mut vehicle)?;
+            if stop() {
+                break;
+            }
+            if shutdown.load(std::sync::atomic::Ordering::Relaxed) {
+                bail!("stopped by a signal at t = {:.3} s", sim.time());
+            }
+        }
+        vehicle.finish(sim.time());
+        let pct = |p| vrp_bridge::mqtt::percentile(&vehicle.latency_us, p);
+        let extra = serde_json::json!({
+            "transport": "ros2",
+            "link": vehicle.stats,
+            "write_errors": vehicle.write_errors,
             "round_trip_us": {"p50": pct(0.5), "p99": pct(0.99), "max": pct(1.0)},
         });
         note!("vrpg sim-vehicle: {}", serde_json::to_string(&extra)?);
