@@ -147,8 +147,8 @@ def main():
     # Poses chosen all round: inside and outside the circle, headings in every quadrant, one saturating.
     poses = [(0.0, 20.0, 5.0, math.radians(60)), (0.1, 28.0, -3.0, math.radians(100)),
              (0.2, 31.0, 2.0, math.radians(-150)), (0.3, -5.0, 29.0, math.radians(200)),
-             (0.4, 29.5, 1.5, math.radians(91)), (0.5, 29.6, 0.3, math.radians(95)),
-             (0.6, 30.2, 0.5, math.radians(87))]
+             (0.4, 29.5, 1.5, math.radians(91)), (0.5, 30.0556, -0.52, math.radians(90.48)),
+             (0.6, 30.02, -0.45, math.radians(89.0))]  # the last two: VRP near P_d, nothing saturates
     deadline = time.time() + 60
     checked = 0
     for (t, x, y, psi) in poses:
