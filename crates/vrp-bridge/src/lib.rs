@@ -10,7 +10,7 @@
 //! - [`mqtt`] — the MQTT transport (`rumqttc`): reconnects with back-off, bounded-rate logging,
 //!   the run loops of `vrpg bridge mqtt` and `vrpg sim-vehicle mqtt`.
 //!
-//! Everything but [`mqtt`] is free of I/O and tested without a broker; docs/bridge.md has the
+//! Everything but [`mqtt`] and the DDS node of [`ros2`] is free of I/O and tested without a broker; docs/bridge.md has the
 //! whole design, the `blucy` map's sources and the end-to-end results.
 //!
 //! [`GuidanceSystem`]: vrp_guidance::system::GuidanceSystem
