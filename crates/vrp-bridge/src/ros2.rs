@@ -558,6 +558,10 @@ impl Ros2Core {
     }
 }
 
+/// How long (wall clock) a clock tick waits for an Odometry stamped at it before the bridge holds
+/// without one (DDS orders samples per topic, not across `/odom` and `/clock`).
+pub const ODOMETRY_GRACE: std::time::Duration = std::time::Duration::from_millis(5);
+
 /// Run the ROS 2 bridge until the vehicle's clock reaches `end_time` (s) or `shutdown` is set
 /// (polling the readers every millisecond); the tick processing times (µs) go to `times`.
 pub fn run_bridge(
@@ -571,24 +575,42 @@ pub fn run_bridge(
     use std::sync::atomic::Ordering;
     let at_path_end =
         core.system().settings().mission.end == vrp_guidance::system::MissionEnd::AtPathEnd;
+    let mut newest_odom = f64::NEG_INFINITY;
     loop {
         if shutdown.load(Ordering::Relaxed) {
             return Ok(BridgeEnd::Signal);
         }
         let mut tick = None;
         while let Some(o) = node.take_odometry() {
+            newest_odom = newest_odom.max(o.header.stamp.seconds());
             if let Some(t) = core.on_odometry(&o) {
                 tick = Some(tick.map_or(t, |x: f64| x.max(t)));
             }
         }
+        let mut clock_tick = false;
         while let Some(c) = node.take_clock() {
             let t = core.on_clock(&c);
             tick = Some(tick.map_or(t, |x: f64| x.max(t)));
+            clock_tick = true;
         }
         let Some(now) = tick else {
             std::thread::sleep(std::time::Duration::from_millis(1));
             continue;
         };
+        // DDS orders samples per topic only: the Odometry of this instant may arrive just after its
+        // clock tick. Give it ODOMETRY_GRACE before holding without it.
+        if clock_tick && newest_odom < now - 1e-9 {
+            let until = std::time::Instant::now() + ODOMETRY_GRACE;
+            while newest_odom < now - 1e-9 && std::time::Instant::now() < until {
+                match node.take_odometry() {
+                    Some(o) => {
+                        newest_odom = newest_odom.max(o.header.stamp.seconds());
+                        core.on_odometry(&o);
+                    }
+                    None => std::thread::sleep(std::time::Duration::from_micros(100)),
+                }
+            }
+        }
         let t0 = std::time::Instant::now();
         let (cmd, _) = core.tick(now)?;
         node.publish_command(&cmd, now)?;
