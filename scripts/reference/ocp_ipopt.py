@@ -26,7 +26,8 @@ Usage (the committed fixtures):
   python3 scripts/reference/ocp_ipopt.py --clf first off
   python3 scripts/reference/ocp_ipopt.py --clf all --max-iter 500 \
       --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_clf_all.json
-  python3 scripts/reference/ocp_ipopt.py --far 1000 --out FAR_FIXTURE.json
+  python3 scripts/reference/ocp_ipopt.py --far 1000 \
+      --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_far.json
 
 --far N: N seeded states far from the path (x_e, y_e uniform in [-10, 10] m, psi_e in [-pi/2, pi/2]),
 both cost forms, clf = first, psi_d_dot = U_d/30, three starts per state (auxiliary-law rollout, steady

@@ -4,7 +4,8 @@
 //! Input: `{"settings": {...}, "psid_dot": 0.0167 | [w_0, …, w_{N−1}], "states": [[x_e, y_e, ψ_e], …]}`.
 //! `settings` takes the keys of the scenario file's `[guidance.lnmpc]` section plus the problem data
 //! other sections own (`u_min`, `u_max`, `r_min`, `r_max`, `k1`, `k2`, `ud`, `ex`); all optional,
-//! defaults as in the paper preset. Each state is solved from a cold start (auxiliary-law rollout).
+//! defaults as in the paper preset. Each state is solved from the solver's cold start
+//! ([`InitialGuess::Cold`]: the auxiliary-law rollout, the steady input and zero input, the best kept).
 //! The format, with every key's unit, default and range and a checked example, is `docs/ocp-json.md`.
 //! Output: `{"settings": {every key resolved}, "solutions": [{"state", "first_input", "cost", "inputs", "status", "iterations",
 //! "solve_time_us", "clf_active", "residual", "predicted_states"}, …]}`; the cost is the δ-weighted
@@ -237,7 +238,7 @@ pub fn solve_all(input: &OcpInput) -> Result<Vec<OcpSolution>> {
             prev_inputs: &input.prev_inputs,
         };
         let o = solver
-            .solve(&prob, InitialGuess::Auxiliary)
+            .solve(&prob, InitialGuess::Cold)
             .map_err(|e| crate::invalid!("states[{i}]: {e}"))?;
         out.push(OcpSolution {
             state: *chi0,

@@ -28,11 +28,22 @@ const GN_REJECTS: u32 = 15;
 pub enum InitialGuess<'a> {
     /// Cold start: the auxiliary law (43), clipped, applied in closed loop along the horizon.
     Auxiliary,
-    /// Warm start: the previous solution shifted by one stage (last input repeated); cold if there is
-    /// no previous solution.
+    /// Warm start: the previous solution shifted by one stage (last input repeated); the auxiliary-law
+    /// rollout if there is no previous solution.
     Shifted,
+    /// Cold start from several guesses, solved in turn, the lowest-cost solution kept: the auxiliary
+    /// law (43) rolled out over the horizon ([`Self::Auxiliary`]), the steady input `[U_d, ψ̇_d,k]`, and
+    /// zero input (each clipped into the box). Far from the path the problem has several local minima
+    /// and the auxiliary-law start alone ends in a worse one on a few percent of the states
+    /// (`docs/solver.md`, "Far from the path"); the kept solution is never worse than that start's.
+    /// Up to three solves' work: for tools (`vrpg ocp`) and a law's own first step if it wants it.
+    Cold,
     /// A given sequence of N inputs `[u, r]` (projected onto the feasible set first).
     Given(&'a [[f64; 2]]),
+    /// The steady input `[U_d, ψ̇_d,k]` at every stage, clipped into the box (one of [`Self::Cold`]'s).
+    Steady,
+    /// Zero input, clipped into the box (one of [`Self::Cold`]'s).
+    Zero,
 }
 
 /// The outcome of one solve (the input sequence is in [`LnmpcSolver::inputs`]).
@@ -71,6 +82,8 @@ pub struct LnmpcSolver {
     ubar_new: Vec<f64>,
     r_new: Vec<f64>,
     d: Vec<f64>,
+    /// The best solution of a multi-start cold solve ([`InitialGuess::Cold`]).
+    best_u: Vec<f64>,
     // L-BFGS ring buffer.
     s_mem: Vec<f64>,
     y_mem: Vec<f64>,
@@ -114,6 +127,7 @@ impl LnmpcSolver {
             grad_new: z.clone(),
             ubar_new: z.clone(),
             r_new: z.clone(),
+            best_u: z.clone(),
             d: z,
             s_mem: vec![0.0; m * 2 * n],
             y_mem: vec![0.0; m * 2 * n],
@@ -452,6 +466,19 @@ impl LnmpcSolver {
                     self.u[2 * k + 1] = v[1];
                 }
             }
+            InitialGuess::Steady | InitialGuess::Zero => {
+                let bx = &prob.params.input_box;
+                for k in 0..n {
+                    let v = if matches!(guess, InitialGuess::Steady) {
+                        [prob.params.ud, prob.psid_dot[k]]
+                    } else {
+                        [0.0, 0.0]
+                    };
+                    let (u, r) = bx.clip(v[0], v[1]);
+                    self.u[2 * k] = u;
+                    self.u[2 * k + 1] = r;
+                }
+            }
             _ => {
                 let p = &prob.params;
                 let mut chi = prob.chi0;
@@ -479,10 +506,46 @@ impl LnmpcSolver {
         let n = self.obj.n;
         prob.check(n)?;
         let warm = matches!(guess, InitialGuess::Shifted) && self.has_solution;
-        self.initial_guess(prob, guess)?;
+        let cold = matches!(guess, InitialGuess::Cold);
         self.solves += 1;
         let half = clf_halfplane(&prob.chi0, &prob.params);
-        let (status, iterations, residual, evals) = self.panoc(prob, half, t0, warm);
+        let (status, iterations, residual, evals) = if cold {
+            // Multi-start: keep the lowest-cost solution (in `best_u`), sum the work.
+            let mut best: Option<(f64, SolverStatus, f64)> = None;
+            let (mut its, mut evs) = (0u32, 0u32);
+            for start in [
+                InitialGuess::Auxiliary,
+                InitialGuess::Steady,
+                InitialGuess::Zero,
+            ] {
+                self.initial_guess(prob, start)?;
+                let (st, it, res, ev) = self.panoc(prob, half, t0, false);
+                its += it;
+                evs += ev;
+                let c = self.obj.cost(&self.ubar, prob, &mut self.states);
+                let better = match best {
+                    None => true,
+                    Some((bc, bst, _)) => {
+                        st != SolverStatus::NumericalFailure
+                            && c.is_finite()
+                            && (c < bc || bst == SolverStatus::NumericalFailure)
+                    }
+                };
+                if better {
+                    best = Some((c, st, res));
+                    self.best_u.copy_from_slice(&self.ubar);
+                }
+                if st == SolverStatus::TimeOut {
+                    break;
+                }
+            }
+            self.ubar.copy_from_slice(&self.best_u);
+            let (_, st, res) = best.unwrap_or((f64::NAN, SolverStatus::NumericalFailure, f64::NAN));
+            (st, its, res, evs)
+        } else {
+            self.initial_guess(prob, guess)?;
+            self.panoc(prob, half, t0, warm)
+        };
         // Publish the solution ubar (feasible by construction) and its predicted states.
         let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
         for k in 0..n {
