@@ -46,6 +46,14 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
             "w" => s.increment_weight = [num()?; 2],
             "wu" => s.increment_weight[0] = num()?,
             "wr" => s.increment_weight[1] = num()?,
+            "slack" => s.clf_slack = num()?,
+            // The stage-0 rate box: u̇ limit (m/s²), ṙ limit twice that (rad/s², Blucy's ratio);
+            // `rate=off` removes it (without `rate` the scenario fills in the vehicle's).
+            "rate" if v == "off" => s.input_rate_limit = Some([1e6; 2]),
+            "rate" => s.input_rate_limit = Some([num()?, 2.0 * num()?]),
+            "margin" => s.clf_reference_margin = [num()?; 2],
+            "mu" => s.clf_reference_margin[0] = num()?,
+            "mr" => s.clf_reference_margin[1] = num()?,
             "dev" => s.cost_form = vrp_guidance::solver::CostForm::Deviation,
             "term" => s.terminal_diag = Some([num()?; 3]),
             "qxy" => {
@@ -60,11 +68,14 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
     Ok(s)
 }
 
+/// The metrics of one run and the mean solver iterations per guidance step (0 without a solver).
+type Measured = (RunMetrics, f64);
+
 fn run(
     preset: &str,
     law: &str,
     lnmpc: Option<&LnmpcSettings>,
-) -> Result<RunMetrics, Box<dyn Error>> {
+) -> Result<Measured, Box<dyn Error>> {
     run_dump(preset, law, lnmpc, None)
 }
 
@@ -73,7 +84,7 @@ fn run_dump(
     law: &str,
     lnmpc: Option<&LnmpcSettings>,
     dump: Option<&str>,
-) -> Result<RunMetrics, Box<dyn Error>> {
+) -> Result<Measured, Box<dyn Error>> {
     let mut sc = Scenario::preset(preset)?;
     if let Some(v) = VC.with(|c| c.get()) {
         sc.current = sc.current.with_speed(v);
@@ -111,10 +122,15 @@ fn run_dump(
         }
         std::fs::write(path, f)?;
     }
-    Ok(RunMetrics::compute(
-        &rec.samples,
-        &MetricsSettings::default(),
-    )?)
+    let iterations: u64 = rec
+        .samples
+        .iter()
+        .map(|x| x.guidance.iterations.unwrap_or(0) as u64)
+        .sum();
+    Ok((
+        RunMetrics::compute(&rec.samples, &MetricsSettings::default())?,
+        iterations as f64 / rec.samples.len().max(1) as f64,
+    ))
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -128,16 +144,16 @@ fn main() -> Result<(), Box<dyn Error>> {
     if specs.is_empty() {
         specs = vec!["paper".into(), "default".into()];
     }
-    println!("| candidate | scenario | RMS Δu_ref (m/s) | max Δu_ref (m/s) | steps Δu_ref>0.1 | RMS Δτ_X (N) | ×VRP-PI | RMS Δτ_N (N·m) | τ_X sat (%) | IAE x+y (s) | p50 solve (µs) | fallbacks |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| candidate | scenario | RMS Δu_ref (m/s) | max Δu_ref (m/s) | steps Δu_ref>0.1 | RMS Δτ_X (N) | ×VRP-PI | RMS Δτ_N (N·m) | τ_X sat (%) | IAE x+y (s) | p50 solve (µs) | mean iterations | fallbacks |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (preset, key) in [
         ("paper-constant-current", "i"),
         ("paper-varying-current", "ii"),
     ] {
-        let pi = run(preset, "vrp-pi", None)?;
-        let row = |name: &str, m: &RunMetrics| {
+        let (pi, _) = run(preset, "vrp-pi", None)?;
+        let row = |name: &str, (m, its): &Measured| {
             println!(
-                "| {name} | ({key}) | {:.4} | {:.3} | {:.2} % | {:.3} | {:.2} | {:.3} | {:.2} | {:.2} | {:.0} | {} |",
+                "| {name} | ({key}) | {:.4} | {:.3} | {:.2} % | {:.3} | {:.2} | {:.3} | {:.2} | {:.2} | {:.0} | {its:.2} | {} |",
                 m.chatter_rms_du_ref,
                 m.chatter_max_du_ref,
                 100.0 * m.chatter_jumps_u_ref,
@@ -150,14 +166,16 @@ fn main() -> Result<(), Box<dyn Error>> {
                 m.fallbacks
             )
         };
-        row("VRP-PI", &pi);
+        row("VRP-PI", &(pi.clone(), 0.0));
         for spec in &specs {
             let (spec, dump) = match spec.split_once(",dump=") {
                 Some((a, b)) => (a, Some(format!("{b}-{key}.csv"))),
                 None => (spec.as_str(), None),
             };
+            // `LABEL:keys` names a row; the keys name it otherwise.
+            let (label, spec) = spec.split_once(':').unwrap_or((spec, spec));
             let s = parse(spec)?;
-            row(spec, &run_dump(preset, "lnmpc", Some(&s), dump.as_deref())?);
+            row(label, &run_dump(preset, "lnmpc", Some(&s), dump.as_deref())?);
         }
     }
     Ok(())

@@ -1012,7 +1012,15 @@ pub const GUIDANCE_REGISTRY: &[Component<Box<dyn Guidance>>] = &[
         build: |s| {
             let g = &s.guidance;
             g.lyapunov.validate("guidance.lyapunov")?;
-            Ok(Box::new(LnmpcGuidance::new(g.lnmpc.clone(), g.lyapunov)?))
+            let mut lnmpc = g.lnmpc.clone();
+            if lnmpc.input_rate_limit.is_none() {
+                // The commands' rate limit of the smooth formulation, from the (unperturbed)
+                // vehicle: its full-thrust accelerations from rest (`docs/solver.md`).
+                let v = s.vehicle.params()?;
+                lnmpc.input_rate_limit =
+                    Some([v.surge_force_max / v.m11, v.yaw_torque_max / v.m33]);
+            }
+            Ok(Box::new(LnmpcGuidance::new(lnmpc, g.lyapunov)?))
         },
     },
 ];

@@ -83,11 +83,14 @@ pub enum CostForm {
 pub enum Formulation {
     /// Paper Eq. (39) exactly: the options of the smooth formulation are ignored.
     Paper,
-    /// Eq. (39) with the same hard CLF constraint (39e) and two more cost terms, which make the
-    /// applied input a smooth function of the state (`docs/solver.md`, "The smooth formulation"):
-    /// the input-rate penalty [`LnmpcSettings::increment_weight`] (reaching back to the previously
-    /// applied input) and the state weight [`LnmpcSettings::added_q_diag`] added to Q. The default
-    /// of a scenario's `[guidance.lnmpc]`.
+    /// Eq. (39) with two more cost terms and a better-conditioned stage-0 constraint, which make
+    /// the applied input a smooth function of the state (`docs/solver.md`, "The smooth
+    /// formulation"): the input-rate penalty [`LnmpcSettings::increment_weight`] (reaching back to
+    /// the previously applied input), the state weight [`LnmpcSettings::added_q_diag`] added to Q;
+    /// the hard CLF constraint (39e) against `h` clipped into a box inset by
+    /// [`LnmpcSettings::clf_reference_margin`], with the slack [`LnmpcSettings::clf_slack`]; and the
+    /// first input within [`LnmpcSettings::input_rate_limit`]·δ of the applied one. The default of
+    /// a scenario's `[guidance.lnmpc]`.
     #[default]
     Smooth,
 }
@@ -149,12 +152,37 @@ pub struct LnmpcSettings {
     /// Smooth formulation only: weights `[w_u, w_r]` of the input-rate penalty
     /// `Σ_k ‖v_k − v_{k−1}‖²_W / δ` (`v_{−1}` the previously applied input, when there is one), i.e.
     /// `∫ v̇ᵀ W v̇ dt` of the piecewise-constant inputs; units s²·(cost)/(input unit)². Each ≥ 0.
-    /// Default [5, 1] (measured in `docs/solver.md`).
+    /// Default [20, 1] (measured in `docs/solver.md`).
     pub increment_weight: [f64; 2],
     /// Smooth formulation only: added to [`LnmpcSettings::q_diag`] (weights of x_e, y_e, ψ_e), each
     /// ≥ 0. The input-rate penalty slows the law down; a stiffer tracking weight gives the bandwidth
-    /// back (`docs/solver.md`). Default [45, 45, 0], i.e. Q = diag(50, 50, 8) with the paper's q_diag.
+    /// back (`docs/solver.md`). Default [75, 75, 0], i.e. Q = diag(80, 80, 8) with the paper's q_diag.
     pub added_q_diag: [f64; 3],
+    /// Smooth formulation only: the CLF constraint (39e) compares against the auxiliary law (43)
+    /// clipped into the input box **inset** on every side by these fractions `[m_u, m_r]` of each
+    /// input's range (u by `m_u·(u_max − u_min)`, r by `m_r·(r_max − r_min)`), each in [0, 0.45];
+    /// the inputs themselves keep the whole box (39d). With `h` strictly inside the box the stage-0
+    /// feasible set moves continuously with the state; with `h` on the box's edge (its yaw rate
+    /// saturated, as under strong currents) the set jumps from `u₀ ≤ u_h` to `u₀ ≥ u_h` when x_e
+    /// changes sign (`docs/solver.md`, "Strong currents"). Default [0, 0.1]: the surge reference
+    /// keeps the whole box, where a strong head current needs its top.
+    pub clf_reference_margin: [f64; 2],
+    /// Smooth formulation only: slack ε of the stage-0 CLF constraint, `V̇₁(v₀) ≤ V̇₁(h) + ε`
+    /// (m²/s, V₁ = ½(x_e² + y_e²)), in [0, 1]. The constraint's line lies ε/‖(x_e, E_x y_e)‖ from `h`,
+    /// so it fades out within a few centimetres of the path, where its normal turns with the error's
+    /// direction; away from the path it binds as (39e). Default 0.01 (`docs/solver.md`).
+    pub clf_slack: f64,
+    /// Smooth formulation only: the largest rate of change `[u̇, ṙ]` (m/s², rad/s²) of the
+    /// commands; the first input stays within `δ` times this of the applied one (a box at stage 0:
+    /// the projection stays exact, and the CLF reference is clipped into it so that the problem
+    /// stays feasible). Each > 0. Omitted (the default): in a scenario, the vehicle's full-thrust
+    /// accelerations `τ_X,max/m11`, `τ_N,max/m33` (Blucy: 0.41 m/s², 0.8 rad/s²), filled in when the
+    /// law is built; elsewhere (`vrpg ocp`) no limit.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub input_rate_limit: Option<[f64; 2]>,
     /// Cost form. Default `paper`.
     pub cost_form: CostForm,
     /// CLF constraint placement. Default `first`.
@@ -212,8 +240,11 @@ impl Default for LnmpcSettings {
     fn default() -> Self {
         Self {
             formulation: Formulation::Smooth,
-            increment_weight: [5.0, 1.0],
-            added_q_diag: [45.0, 45.0, 0.0],
+            increment_weight: [20.0, 1.0],
+            added_q_diag: [75.0, 75.0, 0.0],
+            clf_reference_margin: [0.0, 0.1],
+            clf_slack: 0.01,
+            input_rate_limit: None,
             cost_form: CostForm::Paper,
             clf: ClfMode::First,
             horizon_steps: 50,
@@ -273,6 +304,21 @@ impl LnmpcSettings {
         }
         for (i, q) in self.added_q_diag.iter().enumerate() {
             ConfigError::require_in_range(&f(&format!("added_q_diag[{i}]")), *q, 0.0, 1e12)?;
+        }
+        for (i, m) in self.clf_reference_margin.iter().enumerate() {
+            ConfigError::require_in_range(&f(&format!("clf_reference_margin[{i}]")), *m, 0.0, 0.45)?;
+        }
+        ConfigError::require_in_range_unit(&f("clf_slack"), self.clf_slack, 0.0, 1.0, "m²/s")?;
+        if let Some(l) = self.input_rate_limit {
+            for (i, (v, unit)) in l.iter().zip(["m/s²", "rad/s²"]).enumerate() {
+                ConfigError::require_in_range_unit(
+                    &f(&format!("input_rate_limit[{i}]")),
+                    *v,
+                    1e-9,
+                    1e6,
+                    unit,
+                )?;
+            }
         }
         ConfigError::require_in_range(&f("clf_soft_weight"), self.clf_soft_weight, 1e-12, 1e12)?;
         ConfigError::require_in_range(&f("tolerance"), self.tolerance, 1e-15, 1.0)?;

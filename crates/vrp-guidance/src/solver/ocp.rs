@@ -176,13 +176,24 @@ pub fn stage_map_sens(
 }
 
 /// The CLF function `g(χ, v) = x_e(u_h − u) + y_e E_x (r_h − r)` (≤ 0 required; `docs/design/ocp.md`) and its
-/// gradient `[∂g/∂χ (3), ∂g/∂v (2)]`. `(u_h, r_h)` is Eq. (43) clipped into the box; where a component
-/// is clipped its derivative is 0 (the one-sided choice; `g` is not differentiable on the kinks).
+/// gradient `[∂g/∂χ (3), ∂g/∂v (2)]`. `(u_h, r_h)` is Eq. (43) clipped into the box (paper Eq. 39e);
+/// where a component is clipped its derivative is 0 (the one-sided choice; `g` is not differentiable
+/// on the kinks). [`clf_g_in`] clips into another box (the smooth formulation's reference box).
 pub fn clf_g(chi: &[f64; 3], v: [f64; 2], p: &OcpParams) -> (f64, [f64; 5]) {
+    clf_g_in(chi, v, p, &p.input_box)
+}
+
+/// [`clf_g`] with `h` clipped into `reference` instead of the input box.
+pub fn clf_g_in(
+    chi: &[f64; 3],
+    v: [f64; 2],
+    p: &OcpParams,
+    reference: &InputBox,
+) -> (f64, [f64; 5]) {
     let (x, y, psi) = (chi[0], chi[1], chi[2]);
     let (s, c) = psi.sin_cos();
     let k = &p.gains;
-    let b = &p.input_box;
+    let b = reference;
     // Eq. (43) as in LyapunovGains::clipped, unclipped values kept for the derivative.
     let u_raw = p.ud * c + k.k1 * x;
     let r_raw = (p.ud * s + k.k2 * y) / p.ex;
@@ -201,12 +212,17 @@ pub fn clf_g(chi: &[f64; 3], v: [f64; 2], p: &OcpParams) -> (f64, [f64; 5]) {
     (g, grad)
 }
 
-/// The stage-0 CLF constraint as a half-plane `a·v ≤ b` in `(u₀, r₀)`: `a = [−x_e, −E_x y_e]`,
-/// `b = a·h(χ̂)`.
+/// The stage-0 CLF constraint (39e) as a half-plane `a·v ≤ b` in `(u₀, r₀)`: `a = [−x_e, −E_x y_e]`,
+/// `b = a·h(χ̂)`, `h` clipped into the input box.
 pub fn clf_halfplane(chi0: &[f64; 3], p: &OcpParams) -> ([f64; 2], f64) {
+    clf_halfplane_in(chi0, p, &p.input_box)
+}
+
+/// [`clf_halfplane`] with `h` clipped into `reference` (a box inside the input box) instead.
+pub fn clf_halfplane_in(chi0: &[f64; 3], p: &OcpParams, reference: &InputBox) -> ([f64; 2], f64) {
     let (uh, rh) = p
         .gains
-        .clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, &p.input_box);
+        .clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, reference);
     let a = [-chi0[0], -p.ex * chi0[1]];
     (a, a[0] * uh + a[1] * rh)
 }
@@ -275,6 +291,15 @@ pub struct Objective {
     pub formulation: Formulation,
     /// Input-rate weights `W` (zeros in the paper formulation): the cost has `‖v_k − v_{k−1}‖²_W / δ`.
     pub inc: [f64; 2],
+    /// Inset of the CLF reference's box, as a fraction of each input's range (0 in the paper
+    /// formulation): [`LnmpcSettings::clf_reference_margin`].
+    pub clf_margin: [f64; 2],
+    /// Slack ε (m²/s) of the stage-0 CLF constraint, `V̇₁(v₀) ≤ V̇₁(h) + ε` (0 in the paper
+    /// formulation): [`LnmpcSettings::clf_slack`].
+    pub clf_slack: f64,
+    /// Largest change `[Δu, Δr]` of the first input from the applied one (none in the paper
+    /// formulation): [`LnmpcSettings::input_rate_limit`] times δ.
+    pub input_step: Option<[f64; 2]>,
 }
 
 impl Objective {
@@ -300,7 +325,87 @@ impl Objective {
                 Formulation::Paper => [0.0; 2],
                 Formulation::Smooth => s.increment_weight,
             },
+            clf_margin: match s.formulation {
+                Formulation::Paper => [0.0; 2],
+                Formulation::Smooth => s.clf_reference_margin,
+            },
+            clf_slack: match s.formulation {
+                Formulation::Paper => 0.0,
+                Formulation::Smooth => s.clf_slack,
+            },
+            input_step: match s.formulation {
+                Formulation::Paper => None,
+                Formulation::Smooth => s.input_rate_limit.map(|a| [a[0] * s.dt, a[1] * s.dt]),
+            },
         }
+    }
+
+    /// The box the CLF reference `h` (Eq. 43) is clipped into: the input box `bx` itself (paper
+    /// Eq. 39e), or in the smooth formulation the box inset on every side by
+    /// [`LnmpcSettings::clf_reference_margin`] times that input's range, so that `h` lies strictly
+    /// inside 𝒰 (`docs/solver.md`, "Strong currents").
+    #[inline]
+    pub fn clf_reference_box(&self, bx: &InputBox) -> InputBox {
+        if self.clf_margin == [0.0; 2] {
+            return *bx;
+        }
+        let du = self.clf_margin[0] * (bx.u_max - bx.u_min);
+        let dr = self.clf_margin[1] * (bx.r_max - bx.r_min);
+        InputBox {
+            u_min: bx.u_min + du,
+            u_max: bx.u_max - du,
+            r_min: bx.r_min + dr,
+            r_max: bx.r_max - dr,
+        }
+    }
+
+    /// The stage-0 CLF constraint of this formulation as a half-plane `a·v₀ ≤ b`: (39e) with `h`
+    /// clipped into [`Objective::clf_reference_box`] and then into [`Objective::stage0_box`] (so
+    /// that `h` itself is feasible: the stage-0 set is never empty), plus the slack ε. In the paper
+    /// formulation this is [`clf_halfplane`] exactly.
+    pub fn clf_halfplane(&self, prob: &OcpProblem<'_>) -> ([f64; 2], f64) {
+        let (chi0, p) = (&prob.chi0, &prob.params);
+        let rb = self.clf_reference_box(&p.input_box);
+        let (uh, rh) = p
+            .gains
+            .clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, &rb);
+        let (uh, rh) = self.stage0_box(prob).clip(uh, rh);
+        let a = [-chi0[0], -p.ex * chi0[1]];
+        (a, a[0] * uh + a[1] * rh + self.clf_slack)
+    }
+
+    /// The box of the first input: the input box (39d), intersected in the smooth formulation with
+    /// the inputs within [`Objective::input_step`] of the applied one `v₋₁` (when both are given).
+    /// If `v₋₁` lies further than a step outside the box, that coordinate is pinned to the box point
+    /// nearest to it.
+    pub fn stage0_box(&self, prob: &OcpProblem<'_>) -> InputBox {
+        let bx = prob.params.input_box;
+        let (Some(step), Some(prev)) = (self.input_step, prob.prev_inputs.first()) else {
+            return bx;
+        };
+        let limit = |lo: f64, hi: f64, c: f64, d: f64| {
+            let (l, h) = (lo.max(c - d), hi.min(c + d));
+            if l <= h {
+                (l, h)
+            } else {
+                let m = sat(c, lo, hi);
+                (m, m)
+            }
+        };
+        let (u_min, u_max) = limit(bx.u_min, bx.u_max, prev[0], step[0]);
+        let (r_min, r_max) = limit(bx.r_min, bx.r_max, prev[1], step[1]);
+        InputBox {
+            u_min,
+            u_max,
+            r_min,
+            r_max,
+        }
+    }
+
+    /// The CLF function of this formulation ([`clf_g_in`] with [`Objective::clf_reference_box`]).
+    #[inline]
+    pub fn clf_g(&self, chi: &[f64; 3], v: [f64; 2], p: &OcpParams) -> (f64, [f64; 5]) {
+        clf_g_in(chi, v, p, &self.clf_reference_box(&p.input_box))
     }
 
     /// `v_{k−1}`: the input of stage k − 1 for `k ≥ 1`, else the last applied input if given.
@@ -342,7 +447,7 @@ impl Objective {
     /// The softened every-stage CLF term δ·ρ·max(0, g_k)² (`clf = "all"`, stages k ≥ 1 only; zero otherwise).
     fn soft_clf_penalty(&self, k: usize, chi: &[f64; 3], v: [f64; 2], p: &OcpParams) -> f64 {
         if k >= 1 && self.clf == ClfMode::All {
-            let g = clf_g(chi, v, p).0;
+            let g = self.clf_g(chi, v, p).0;
             if g > 0.0 {
                 return self.dt * self.rho * g * g;
             }
@@ -446,7 +551,7 @@ impl Objective {
                     + s[10 + i] * lam[2];
             }
             if k >= 1 && self.clf == ClfMode::All {
-                let (g, dg) = clf_g(&x, v, p);
+                let (g, dg) = self.clf_g(&x, v, p);
                 if g > 0.0 {
                     let c = 2.0 * self.dt * self.rho * g;
                     for i in 0..3 {

@@ -14,7 +14,7 @@
 //!
 //! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
 
-use super::ocp::{clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpProblem};
+use super::ocp::{project_stage0, stage_map, Objective, OcpProblem};
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
 use crate::ConfigError;
 use std::time::Instant;
@@ -204,10 +204,11 @@ impl LnmpcSolver {
             &mut self.sens,
             &mut self.grad_new,
         );
-        let bx = &prob.params.input_box;
-        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let (bx_all, bx0) = (prob.params.input_box, self.obj.stage0_box(prob));
+        let half = self.obj.clf_halfplane(prob);
         let mut worst = 0.0f64;
         for k in 0..n {
+            let bx = if k == 0 { &bx0 } else { &bx_all };
             let v = self.sol[k];
             let tol = |x: f64| 1e-12 * (1.0 + x.abs());
             let mut normals: [[f64; 2]; 3] = [[0.0; 2]; 3];
@@ -269,12 +270,12 @@ impl LnmpcSolver {
     }
 
     fn project(&self, v: &mut [f64], prob: &OcpProblem<'_>, half: ([f64; 2], f64)) {
-        let bx = &prob.params.input_box;
+        let (bx, bx0) = (&prob.params.input_box, self.obj.stage0_box(prob));
         let w0 = if self.obj.clf == ClfMode::Off {
-            let (a, b) = bx.clip(v[0], v[1]);
+            let (a, b) = bx0.clip(v[0], v[1]);
             [a, b]
         } else {
-            project_stage0([v[0], v[1]], half.0, half.1, bx)
+            project_stage0([v[0], v[1]], half.0, half.1, &bx0)
         };
         v[0] = w0[0];
         v[1] = w0[1];
@@ -508,7 +509,7 @@ impl LnmpcSolver {
         let warm = matches!(guess, InitialGuess::Shifted) && self.has_solution;
         let cold = matches!(guess, InitialGuess::Cold);
         self.solves += 1;
-        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let half = self.obj.clf_halfplane(prob);
         let (status, iterations, residual, evals) = if cold {
             // Multi-start: keep the lowest-cost solution (in `best_u`), sum the work.
             let mut best: Option<(f64, SolverStatus, f64)> = None;
@@ -789,9 +790,10 @@ impl LnmpcSolver {
         let n = self.obj.n;
         let o = self.obj;
         let p = &prob.params;
-        let bx = &p.input_box;
+        let (bx_all, bx0) = (p.input_box, o.stage0_box(prob));
         // 1. Free subspace of each stage, as the projection in `forward_backward` decided it.
         for k in 0..n {
+            let bx = if k == 0 { &bx0 } else { &bx_all };
             let (ub, rb) = (self.ubar[2 * k], self.ubar[2 * k + 1]);
             let fu = ub > bx.u_min && ub < bx.u_max;
             let fr = rb > bx.r_min && rb < bx.r_max;
@@ -888,7 +890,7 @@ impl LnmpcSolver {
                 }
             }
             if k >= 1 && o.clf == ClfMode::All {
-                let (g, dg) = clf_g(&x, v, p);
+                let (g, dg) = o.clf_g(&x, v, p);
                 if g > 0.0 {
                     let c = 2.0 * o.dt * o.rho;
                     for i in 0..3 {
@@ -1130,7 +1132,7 @@ mod tests {
                 &mut solver.grad,
             );
             let gamma = 1e-8;
-            let half = clf_halfplane(&prob.chi0, &prob.params);
+            let half = obj.clf_halfplane(&prob);
             let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
             solver.forward_backward(
                 &solver.u,
@@ -1252,7 +1254,7 @@ mod tests {
         let mut g = vec![0.0; 2 * n];
         let obj = solver.obj;
         obj.cost_grad(&u, &prob, &mut solver.states, &mut solver.sens, &mut g);
-        let half = clf_halfplane(&prob.chi0, &prob.params);
+        let half = obj.clf_halfplane(&prob);
         let (mut ubar, mut r) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
         solver.forward_backward(&u, &g, gamma, &mut ubar, &mut r, &prob, half);
         let fixed_point = inf_norm(&r) / gamma;
