@@ -1,14 +1,29 @@
-//! Closed-loop command smoothness of the LNMPC in the paper's scenario (ii) (time-varying current,
-//! LNMPC + AEKF + NASMC, 370 s): the default (smooth) formulation issues surge-speed references the
-//! vehicle can follow, and the paper's exact Eq. (39) does not — so the bound below separates the two.
+//! Closed-loop command smoothness of the LNMPC (LNMPC + AEKF + NASMC, 370 s): the default (smooth)
+//! formulation issues surge-speed references the vehicle can follow — in the paper's scenario (ii)
+//! and at the robustness sweeps' worst points (strong currents, `docs/solver.md`, "Strong
+//! currents") — and the paper's exact Eq. (39) does not, so the bounds below separate the two.
+//!
+//! The full sweep (every V_c of both current types, as `vrpg reproduce` runs it) is behind
+//! `--ignored` (≈ 40 s release, a few minutes in the test profile):
+//! `cargo test --release -p vrp-guidance --test lnmpc_chatter -- --ignored --nocapture`.
 
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::Scenario;
-use vrp_guidance::sim::MemoryRecorder;
+use vrp_guidance::sim::{MemoryRecorder, Sample};
 use vrp_guidance::solver::{Formulation, LnmpcSettings};
 
-fn run(law: &str, lnmpc: Option<LnmpcSettings>) -> (Scenario, RunMetrics) {
-    let mut scn = Scenario::preset("paper-varying-current").unwrap();
+/// One run's indices and the fraction of guidance steps after the chatter index's transient with
+/// the surge force at its limit.
+struct Run {
+    metrics: RunMetrics,
+    sat_after_transient: f64,
+}
+
+fn run(preset: &str, vc: Option<f64>, law: &str, lnmpc: Option<LnmpcSettings>) -> (Scenario, Run) {
+    let mut scn = Scenario::preset(preset).unwrap();
+    if let Some(v) = vc {
+        scn.current = scn.current.with_speed(v); // as the study's sweep does
+    }
     scn.guidance.law = law.into();
     match lnmpc {
         Some(l) => scn.guidance.lnmpc = l,
@@ -17,27 +32,46 @@ fn run(law: &str, lnmpc: Option<LnmpcSettings>) -> (Scenario, RunMetrics) {
     let mut sim = scn.build().unwrap();
     let mut rec = MemoryRecorder::default();
     sim.run_for(scn.duration, &mut rec).unwrap();
-    let m = RunMetrics::compute(&rec.samples, &MetricsSettings::default()).unwrap();
-    (scn, m)
+    let settings = MetricsSettings::default();
+    let metrics = RunMetrics::compute(&rec.samples, &settings).unwrap();
+    let after: Vec<&Sample> = rec
+        .samples
+        .iter()
+        .filter(|s| s.t >= rec.samples[0].t + settings.transient)
+        .collect();
+    let sat_after_transient =
+        after.iter().filter(|s| s.saturated.0).count() as f64 / after.len().max(1) as f64;
+    (
+        scn,
+        Run {
+            metrics,
+            sat_after_transient,
+        },
+    )
+}
+
+/// The bound on one step's change of the surge-speed reference (after the 30 s transient the
+/// chatter index leaves out): the largest change of surge speed the vehicle itself can make in one
+/// guidance period. From the surge equation m11·u̇ = τ_X − (damping, Coriolis), with the thrust at
+/// its limit and nothing else helping, |Δu| ≤ τ_X,max·Δt / m11. A reference that moves further in
+/// one step is one the inner loop cannot follow: it saturates the thruster and stores the
+/// difference in its error (what the paper's formulation does in bursts, docs/solver.md).
+fn du_max(scn: &Scenario) -> f64 {
+    let vehicle = scn.vehicle.params().unwrap();
+    let du = vehicle.surge_force_max * scn.rates.guidance_dt / vehicle.m11;
+    assert!((0.03..0.05).contains(&du), "{du}"); // Blucy: 100 N · 0.1 s / 241.9 kg
+    du
 }
 
 #[test]
 fn smooth_lnmpc_commands_are_followable_in_scenario_ii_and_the_papers_are_not() {
-    let (scn, smooth) = run("lnmpc", Some(LnmpcSettings::default()));
+    let preset = "paper-varying-current";
+    let (scn, smooth) = run(preset, None, "lnmpc", Some(LnmpcSettings::default()));
     assert_eq!(scn.guidance.lnmpc.formulation, Formulation::Smooth);
-    let (_, paper) = run("lnmpc", Some(LnmpcSettings::paper()));
-    let (_, pi) = run("vrp-pi", None);
-
-    // The bound on one step's change of the surge-speed reference (after the 30 s transient the
-    // chatter index leaves out): the largest change of surge speed the vehicle itself can make in one
-    // guidance period. From the surge equation m11·u̇ = τ_X − (damping, Coriolis), with the thrust at
-    // its limit and nothing else helping, |Δu| ≤ τ_X,max·Δt / m11. A reference that moves further in
-    // one step is one the inner loop cannot follow: it saturates the thruster and stores the
-    // difference in its error (what the paper's formulation does in bursts, docs/solver.md).
-    let vehicle = scn.vehicle.params().unwrap();
-    let dt = scn.rates.guidance_dt;
-    let du_max = vehicle.surge_force_max * dt / vehicle.m11;
-    assert!((0.03..0.05).contains(&du_max), "{du_max}"); // Blucy: 100 N · 0.1 s / 241.9 kg
+    let (_, paper) = run(preset, None, "lnmpc", Some(LnmpcSettings::paper()));
+    let (_, pi) = run(preset, None, "vrp-pi", None);
+    let (smooth, paper, pi) = (&smooth.metrics, &paper.metrics, &pi.metrics);
+    let du_max = du_max(&scn);
     assert!(
         smooth.chatter_max_du_ref <= du_max,
         "smooth: max |Δu_ref| = {} m/s > {du_max} m/s",
@@ -66,4 +100,76 @@ fn smooth_lnmpc_commands_are_followable_in_scenario_ii_and_the_papers_are_not() 
         pi.sat_fraction_surge
     );
     assert_eq!(smooth.fallbacks, 0);
+}
+
+/// The checks of one sweep point: the smooth LNMPC's |Δu_ref| within the vehicle's bound (which its
+/// stage-0 rate box enforces, up to rounding), no jump, RMS Δτ_X ≤ 2× VRP-PI's when `ratio` is set,
+/// no more time at the thrust limit after the transient than VRP-PI's plus one point, and the
+/// paper's formulation above the bound (so the check can fail).
+fn check_point(preset: &str, vc: f64, ratio: bool) -> String {
+    let (scn, smooth) = run(preset, Some(vc), "lnmpc", Some(LnmpcSettings::default()));
+    let (_, paper) = run(preset, Some(vc), "lnmpc", Some(LnmpcSettings::paper()));
+    let (_, pi) = run(preset, Some(vc), "vrp-pi", None);
+    let du_max = du_max(&scn);
+    let (s, p, v) = (&smooth.metrics, &paper.metrics, &pi.metrics);
+    let at = format!("{preset} at V_c = {vc} m/s");
+    assert!(
+        s.chatter_max_du_ref <= du_max + 1e-9,
+        "{at}: smooth max |Δu_ref| = {} m/s > {du_max} m/s",
+        s.chatter_max_du_ref
+    );
+    assert_eq!(s.chatter_jumps_u_ref, 0.0, "{at}");
+    assert!(
+        p.chatter_max_du_ref > du_max,
+        "{at}: the paper's Eq. (39) no longer exceeds the bound ({})",
+        p.chatter_max_du_ref
+    );
+    if ratio {
+        assert!(
+            s.chatter_rms_dtau_x <= 2.0 * v.chatter_rms_dtau_x,
+            "{at}: RMS Δτ_X {} N > 2 × VRP-PI's {} N",
+            s.chatter_rms_dtau_x,
+            v.chatter_rms_dtau_x
+        );
+    }
+    assert!(
+        smooth.sat_after_transient <= pi.sat_after_transient + 0.01,
+        "{at}: τ_X saturated {} of the steps after the transient (VRP-PI {})",
+        smooth.sat_after_transient,
+        pi.sat_after_transient
+    );
+    assert_eq!(s.fallbacks, 0, "{at}");
+    format!(
+        "| {preset} | {vc:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
+        s.chatter_rms_dtau_x / v.chatter_rms_dtau_x,
+        s.chatter_max_du_ref,
+        100.0 * s.sat_fraction_surge,
+        100.0 * smooth.sat_after_transient,
+        100.0 * pi.sat_after_transient,
+        s.iae()
+    )
+}
+
+#[test]
+fn smooth_lnmpc_commands_are_followable_at_the_sweeps_worst_points() {
+    // The points where the previous default failed worst (docs/solver.md, "Strong currents"):
+    // constant current 0.40 m/s (RMS Δτ_X 3.3× VRP-PI's), varying current 0.45 m/s (a single
+    // u_ref step of 0.32 m/s).
+    check_point("paper-constant-current", 0.40, true);
+    check_point("paper-varying-current", 0.45, true);
+}
+
+#[test]
+#[ignore = "the full sweep: 22 points × 3 runs of 370 s"]
+fn smooth_lnmpc_commands_along_both_sweeps() {
+    // RMS Δτ_X ≤ 2× VRP-PI's is NOT met at the varying current's 0.40 m/s (2.5×, docs/solver.md
+    // "Strong currents"), and at V_c = 0 both RMS values are ≈ 0.001 N (numerical noise; the ratio
+    // means nothing there): those two are checked for the rest only.
+    for preset in ["paper-constant-current", "paper-varying-current"] {
+        for i in 0..=10 {
+            let vc = 0.05 * i as f64;
+            let ratio = i != 0 && !(preset == "paper-varying-current" && i == 8);
+            println!("{}", check_point(preset, vc, ratio));
+        }
+    }
 }

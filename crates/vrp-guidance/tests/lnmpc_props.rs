@@ -1,8 +1,11 @@
 //! Properties of the LNMPC solver over random states, parameters and warm starts (proptest): the
 //! returned first input is finite, inside the box, satisfies the stage-0 CLF constraint (clf = first),
-//! and no call panics — for both formulations (the smooth one with random weights and a random
-//! previously applied input, which may lie outside the box). These hold by construction of the
-//! projection, whatever the iteration count: the smooth formulation claims the paper's hard (39e).
+//! and no call panics — for both formulations (the smooth one with random weights, CLF reference
+//! inset, slack, rate limit and a random previously applied input, which may lie outside the box).
+//! These hold by construction of the projection, whatever the iteration count. The paper's
+//! formulation claims (39e) exactly; the smooth one claims (39e) against `h` clipped into the inset
+//! box and then into the reachable box around the applied input, plus the slack ε, and a first input
+//! within one rate step of the applied one — re-derived here from the settings by hand.
 
 use proptest::prelude::*;
 use vrp_guidance::guidance::{InputBox, LyapunovGains};
@@ -24,6 +27,8 @@ proptest! {
         use_guess in any::<bool>(),
         smooth in any::<bool>(), w_u in 0.0f64..50.0, w_r in 0.0f64..50.0, dq in 0.0f64..100.0,
         prev in prop::option::of((-2.0f64..2.0, -1.0f64..1.0)),
+        m_u in 0.0f64..0.45, m_r in 0.0f64..0.45, slack in 0.0f64..0.1,
+        rate in prop::option::of((0.01f64..5.0, 0.01f64..5.0)),
     ) {
         let params = OcpParams {
             ud, ex,
@@ -39,6 +44,9 @@ proptest! {
             time_budget_us: None,
             increment_weight: [w_u, w_r],
             added_q_diag: [dq, dq, 0.5 * dq],
+            clf_reference_margin: [m_u, m_r],
+            clf_slack: slack,
+            input_rate_limit: rate.map(|(a, b)| [a, b]),
             ..if smooth { LnmpcSettings::default() } else { LnmpcSettings::paper() }
         };
         let psid_v = vec![psid; n];
@@ -54,9 +62,36 @@ proptest! {
             prop_assert!(u.is_finite() && r.is_finite());
             let b = &params.input_box;
             prop_assert!(u >= b.u_min && u <= b.u_max && r >= b.r_min && r <= b.r_max);
-            let gv = clf_g(&prob.chi0, out.first_input, &params).0;
             let scale = 1.0 + x.abs() + y.abs();
-            prop_assert!(gv <= 1e-9 * scale, "g0 = {gv}");
+            if smooth {
+                // The reachable interval of one input around the applied one (the nearest box
+                // point when the applied one lies more than a step outside).
+                let reach = |lo: f64, hi: f64, c: f64, d: f64| {
+                    let (l, h) = (lo.max(c - d), hi.min(c + d));
+                    if l <= h { (l, h) } else { let m = c.clamp(lo, hi); (m, m) }
+                };
+                let (mut b0, mut reference) = (*b, *b);
+                let (du, dr) = (m_u * (b.u_max - b.u_min), m_r * (b.r_max - b.r_min));
+                reference.u_min += du;
+                reference.u_max -= du;
+                reference.r_min += dr;
+                reference.r_max -= dr;
+                if let (Some((pu, pr)), Some((au, ar))) = (prev, rate) {
+                    let dt = 0.1; // LnmpcSettings::default().dt
+                    (b0.u_min, b0.u_max) = reach(b.u_min, b.u_max, pu, au * dt);
+                    (b0.r_min, b0.r_max) = reach(b.r_min, b.r_max, pr, ar * dt);
+                    let tol = 1e-12 * (1.0 + pu.abs() + pr.abs());
+                    prop_assert!(u >= b0.u_min - tol && u <= b0.u_max + tol, "u₀ {u} outside [{}, {}]", b0.u_min, b0.u_max);
+                    prop_assert!(r >= b0.r_min - tol && r <= b0.r_max + tol, "r₀ {r} outside [{}, {}]", b0.r_min, b0.r_max);
+                }
+                let (uh, rh) = LyapunovGains { k1, k2 }.clipped(x, y, psi, ud, ex, &reference);
+                let (uh, rh) = (uh.clamp(b0.u_min, b0.u_max), rh.clamp(b0.r_min, b0.r_max));
+                let gv = x * (uh - u) + y * ex * (rh - r);
+                prop_assert!(gv <= slack + 1e-9 * scale, "g0 = {gv}, slack {slack}");
+            } else {
+                let gv = clf_g(&prob.chi0, out.first_input, &params).0;
+                prop_assert!(gv <= 1e-9 * scale, "g0 = {gv}");
+            }
             prop_assert!(out.cost.is_finite());
         }
         // Warm (shifted) start after a solve must be equally valid.
