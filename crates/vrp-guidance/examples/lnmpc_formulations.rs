@@ -71,11 +71,7 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
 /// The metrics of one run and the mean solver iterations per guidance step (0 without a solver).
 type Measured = (RunMetrics, f64);
 
-fn run(
-    preset: &str,
-    law: &str,
-    lnmpc: Option<&LnmpcSettings>,
-) -> Result<Measured, Box<dyn Error>> {
+fn run(preset: &str, law: &str, lnmpc: Option<&LnmpcSettings>) -> Result<Measured, Box<dyn Error>> {
     run_dump(preset, law, lnmpc, None)
 }
 
@@ -175,7 +171,10 @@ fn main() -> Result<(), Box<dyn Error>> {
             // `LABEL:keys` names a row; the keys name it otherwise.
             let (label, spec) = spec.split_once(':').unwrap_or((spec, spec));
             let s = parse(spec)?;
-            row(label, &run_dump(preset, "lnmpc", Some(&s), dump.as_deref())?);
+            row(
+                label,
+                &run_dump(preset, "lnmpc", Some(&s), dump.as_deref())?,
+            );
         }
     }
     Ok(())

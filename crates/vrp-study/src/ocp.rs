@@ -32,6 +32,13 @@ pub struct OcpSettingsInput {
     pub increment_weight: Option<[f64; 2]>,
     /// State weight added to `q_diag` (smooth formulation).
     pub added_q_diag: Option<[f64; 3]>,
+    /// Inset `[m_u, m_r]` of the CLF reference's box, fractions of the input ranges (smooth formulation).
+    pub clf_reference_margin: Option<[f64; 2]>,
+    /// Slack ε of the stage-0 CLF constraint, m²/s (smooth formulation).
+    pub clf_slack: Option<f64>,
+    /// Rate limit `[u̇, ṙ]` of the commands, m/s² and rad/s² (smooth formulation; with
+    /// `prev_inputs`); none: no limit.
+    pub input_rate_limit: Option<[f64; 2]>,
     /// `paper` | `deviation`.
     pub cost_form: Option<CostForm>,
     /// `first` | `all` | `off`.
@@ -142,6 +149,9 @@ impl OcpSettingsInput {
             formulation: s.formulation.unwrap_or(Formulation::Paper),
             increment_weight: s.increment_weight.unwrap_or(d.increment_weight),
             added_q_diag: s.added_q_diag.unwrap_or(d.added_q_diag),
+            clf_reference_margin: s.clf_reference_margin.unwrap_or(d.clf_reference_margin),
+            clf_slack: s.clf_slack.unwrap_or(d.clf_slack),
+            input_rate_limit: s.input_rate_limit,
             cost_form: s.cost_form.unwrap_or(d.cost_form),
             clf: s.clf.unwrap_or(d.clf),
             horizon_steps: s.horizon_steps.unwrap_or(d.horizon_steps),
@@ -187,6 +197,9 @@ impl OcpSettingsInput {
             formulation: Some(settings.formulation),
             increment_weight: Some(settings.increment_weight),
             added_q_diag: Some(settings.added_q_diag),
+            clf_reference_margin: Some(settings.clf_reference_margin),
+            clf_slack: Some(settings.clf_slack),
+            input_rate_limit: settings.input_rate_limit,
             cost_form: Some(settings.cost_form),
             clf: Some(settings.clf),
             horizon_steps: Some(settings.horizon_steps),

@@ -306,7 +306,12 @@ impl LnmpcSettings {
             ConfigError::require_in_range(&f(&format!("added_q_diag[{i}]")), *q, 0.0, 1e12)?;
         }
         for (i, m) in self.clf_reference_margin.iter().enumerate() {
-            ConfigError::require_in_range(&f(&format!("clf_reference_margin[{i}]")), *m, 0.0, 0.45)?;
+            ConfigError::require_in_range(
+                &f(&format!("clf_reference_margin[{i}]")),
+                *m,
+                0.0,
+                0.45,
+            )?;
         }
         ConfigError::require_in_range_unit(&f("clf_slack"), self.clf_slack, 0.0, 1.0, "m²/s")?;
         if let Some(l) = self.input_rate_limit {

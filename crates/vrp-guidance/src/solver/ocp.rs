@@ -366,9 +366,7 @@ impl Objective {
     pub fn clf_halfplane(&self, prob: &OcpProblem<'_>) -> ([f64; 2], f64) {
         let (chi0, p) = (&prob.chi0, &prob.params);
         let rb = self.clf_reference_box(&p.input_box);
-        let (uh, rh) = p
-            .gains
-            .clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, &rb);
+        let (uh, rh) = p.gains.clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, &rb);
         let (uh, rh) = self.stage0_box(prob).clip(uh, rh);
         let a = [-chi0[0], -p.ex * chi0[1]];
         (a, a[0] * uh + a[1] * rh + self.clf_slack)
