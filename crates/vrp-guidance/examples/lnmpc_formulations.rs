@@ -5,15 +5,20 @@
 //! ```sh
 //! cargo run --release -p vrp-guidance --example lnmpc_formulations
 //! cargo run --release -p vrp-guidance --example lnmpc_formulations -- paper 'wu=10,wr=1' 'w=1,qxy=5'
+//! cargo run --release -p vrp-guidance --example lnmpc_formulations -- vc=0.4 default before:wu=5,qxy=50,mr=0,slack=0,rate=off
 //! ```
 //!
 //! A candidate is a comma-separated list of keys, applied to the default `[guidance.lnmpc]` (the
-//! smooth formulation): `paper` (formulation = paper: Eq. 39), `w=` (both input-rate weights),
-//! `wu=`, `wr=` (one of them), `qxy=` (the x_e, y_e entries of the smooth formulation's Q,
-//! q_diag + added_q_diag), `dev` (cost_form = deviation), `term=` (terminal_diag, all three entries);
-//! an argument `vc=V` runs every candidate at current speed V (m/s) instead of the presets' 0.3;
-//! a trailing `,dump=PATH` writes the time series to `PATH-i.csv` and `PATH-ii.csv`. Without
-//! arguments: the paper's formulation and the default. Runs both presets (370 s each) per candidate,
+//! smooth formulation), optionally named `LABEL:keys`: `paper` (formulation = paper: Eq. 39), `w=`
+//! (both input-rate weights), `wu=`, `wr=` (one of them), `qxy=` (the x_e, y_e entries of the smooth
+//! formulation's Q, q_diag + added_q_diag), `margin=`, `mu=`, `mr=` (clf_reference_margin, both or
+//! one), `slack=` (clf_slack), `rate=A` (input_rate_limit [A, 2A]; `rate=off` removes the stage-0
+//! rate box, without the key the scenario fills in the vehicle's), `dev` (cost_form = deviation),
+//! `term=` (terminal_diag, all three entries); an argument `vc=V` runs every candidate at current
+//! speed V (m/s) instead of the presets' 0.3; a trailing `,dump=PATH` writes the time series to
+//! `PATH-i.csv` and `PATH-ii.csv`. Without arguments: the paper's formulation and the default. The
+//! previous default (before "Strong currents" in `docs/solver.md`) is
+//! `before:wu=5,qxy=50,mr=0,slack=0,rate=off`. Runs both presets (370 s each) per candidate,
 //! about 1.5 s per candidate on one core.
 //!
 //! The candidates measured while choosing the default and dropped (a relaxed or softened stage-0
