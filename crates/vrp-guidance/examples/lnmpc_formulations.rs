@@ -167,7 +167,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                 m.fallbacks
             )
         };
-        row("VRP-PI", &(pi.clone(), 0.0));
+        row("VRP-PI", &(pi, 0.0));
         for spec in &specs {
             let (spec, dump) = match spec.split_once(",dump=") {
                 Some((a, b)) => (a, Some(format!("{b}-{key}.csv"))),
