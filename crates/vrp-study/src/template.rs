@@ -485,6 +485,7 @@ mod tests {
         let mut opt = base;
         opt.guidance.lnmpc.terminal_diag = Some([1.0, 2.0, 3.0]);
         opt.guidance.lnmpc.time_budget_us = Some(1e4);
+        opt.guidance.lnmpc.input_rate_limit = Some([0.41, 0.8]);
         opt.observer.aekf.s_eps0 = Some([0.3, 0.3]);
         v.push(opt);
         v
