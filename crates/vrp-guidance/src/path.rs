@@ -77,6 +77,14 @@ pub trait Path: Send + Sync + std::fmt::Debug {
         let (_, hi) = self.domain();
         (self.period().is_none() && hi.is_finite()).then_some(hi)
     }
+    /// `(‖P_d′(ζ)‖, κ(ζ))` ([`PathPoint::speed`], [`PathPoint::curvature`]): all that the parameter
+    /// rate (Eq. 8) and the tangent's turn rate need. The default evaluates the path; a path whose
+    /// speed and curvature have a closed form overrides it — the LNMPC's horizon prediction asks for
+    /// them 8 times per stage, 400 times per guidance step.
+    fn speed_and_curvature(&self, zeta: f64) -> (f64, f64) {
+        let p = self.eval(zeta);
+        (p.speed(), p.curvature())
+    }
 }
 
 /// Circle `x = x_c + R cos ζ`, `y = y_c + R sin ζ` (paper Eqs. 76–77); ζ increasing goes from North
@@ -115,6 +123,11 @@ impl Path for Circle {
     fn domain(&self) -> (f64, f64) {
         (0.0, 2.0 * std::f64::consts::PI)
     }
+    /// `‖P′‖ = R`, `κ = 1/R` at every ζ (the evaluated form gives `R√(sin² + cos²)` and
+    /// `R²(sin² + cos²)/‖P′‖³`, the same to rounding, after a `sin_cos` and a `hypot`).
+    fn speed_and_curvature(&self, _zeta: f64) -> (f64, f64) {
+        (self.radius, 1.0 / self.radius)
+    }
 }
 
 /// Straight line through `start` with direction angle `course` (rad); ζ is arc length (m).
@@ -134,6 +147,10 @@ impl Path for StraightLine {
             d1: [c, s],
             d2: [0.0, 0.0],
         }
+    }
+    /// ζ is arc length: `‖P′‖ = 1`, `κ = 0`.
+    fn speed_and_curvature(&self, _zeta: f64) -> (f64, f64) {
+        (1.0, 0.0)
     }
 }
 
@@ -723,6 +740,33 @@ mod tests {
                 assert!(
                     ((c.d1[k] - a.d1[k]) / (2.0 * h) - b.d2[k]).abs() < 1e-5,
                     "d2 at {z}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_speed_and_curvature_match_the_evaluated_path() {
+        // The overrides against the trait's default (evaluate, then PathPoint::speed/curvature).
+        let circle = Circle::new([3.0, -4.0], 30.0).unwrap();
+        let line = StraightLine {
+            start: [1.0, 2.0],
+            course: 0.7,
+        };
+        let mut rng = crate::math::Rng::new(29);
+        for _ in 0..2000 {
+            let z = rng.uniform_in(-100.0, 100.0);
+            for path in [&circle as &dyn Path, &line] {
+                let (s, k) = path.speed_and_curvature(z);
+                let p = path.eval(z);
+                assert!(
+                    (s - p.speed()).abs() <= 4.0 * f64::EPSILON * s,
+                    "{path:?} {z}"
+                );
+                assert!(
+                    (k - p.curvature()).abs() <= 4.0 * f64::EPSILON * k.abs(),
+                    "{path:?} {z}: {k} vs {}",
+                    p.curvature()
                 );
             }
         }

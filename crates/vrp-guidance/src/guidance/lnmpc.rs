@@ -16,7 +16,6 @@
 //!    sequence is feasible (in the box, CLF satisfied) by construction of the solver.
 
 use super::{Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, LyapunovGains};
-use crate::math::rk4;
 use crate::solver::{
     InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolveOutcome, SolverStatus,
 };
@@ -91,15 +90,30 @@ impl LnmpcGuidance {
     }
 
     /// `ψ̇_d` per stage along the horizon (step 2 of the module docs), into `out`.
+    ///
+    /// Stage k: `ζ_{k+½} = RK4(ζ_k, δ/2)`, `ψ̇_d,k = κ(ζ_{k+½}) U_d`, `ζ_{k+1} = RK4(ζ_k, δ)` for
+    /// `ζ̇ = U_d / ‖P_d′(ζ)‖` (Eq. 8), classical RK4 (Butcher 2016, §23). The two RK4 steps start at
+    /// the same ζ_k, so they share their first evaluation: 8 path evaluations per stage, not 9, each
+    /// through [`crate::path::Path::speed_and_curvature`] (closed form on a circle or a line). This
+    /// runs once per guidance step; with a full path evaluation (a `sin_cos` and a `hypot`) each, its
+    /// 400 evaluations for N = 50 cost as much as several solver passes.
     pub fn psid_along_horizon(ctx: &GuidanceContext<'_>, dt: f64, out: &mut [f64]) {
         let ud = ctx.reference.ud;
         let path = ctx.path;
-        let mut f = |_t: f64, z: &[f64; 1]| [path.eval(z[0]).zeta_rate(ud)];
-        let mut zeta = [ctx.zeta];
+        // As PathPoint::zeta_rate and PathPoint::gamma_rate.
+        let rate = |z: f64| ud / path.speed_and_curvature(z).0;
+        // RK4 from ζ over h with its first slope k₁ = ζ̇(ζ) given.
+        let rk4_from = |z: f64, k1: f64, h: f64| {
+            let k2 = rate(z + 0.5 * h * k1);
+            let k3 = rate(z + 0.5 * h * k2);
+            let k4 = rate(z + h * k3);
+            z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        };
+        let mut zeta = ctx.zeta;
         for w in out.iter_mut() {
-            let mid = rk4(&mut f, 0.0, &zeta, 0.5 * dt);
-            *w = path.eval(mid[0]).gamma_rate(ud);
-            zeta = rk4(&mut f, 0.0, &zeta, dt);
+            let k1 = rate(zeta);
+            *w = path.speed_and_curvature(rk4_from(zeta, k1, 0.5 * dt)).1 * ud;
+            zeta = rk4_from(zeta, k1, dt);
         }
     }
 }
@@ -231,6 +245,51 @@ mod tests {
         for v in w {
             assert!((v - 0.5 / 30.0).abs() < 1e-12, "{v}");
         }
+    }
+
+    #[test]
+    fn psid_along_horizon_is_two_rk4_steps_per_stage() {
+        // The shared first slope changes nothing: the same numbers, to the bit, as two separate RK4
+        // steps of Eq. (8) per stage (the generic integrator of `crate::math`), on a path whose
+        // curvature varies along the horizon.
+        let path = crate::path::Lemniscate {
+            center: [0.0, 0.0],
+            a: 40.0,
+            b: 30.0,
+        };
+        let zeta = 0.4;
+        let point = crate::path::Path::eval(&path, zeta);
+        let ctx = GuidanceContext {
+            t: 0.0,
+            dt: 0.1,
+            eta: [0.0; 3],
+            nu: [0.0; 3],
+            path: &path,
+            zeta,
+            point,
+            reference: super::super::Reference::default(),
+            beta_hat: 0.0,
+            errors: Default::default(),
+            input_box: Default::default(),
+        };
+        let (n, dt, ud) = (80, 0.1, ctx.reference.ud);
+        let mut w = vec![0.0; n];
+        LnmpcGuidance::psid_along_horizon(&ctx, dt, &mut w);
+        let mut f = |_t: f64, z: &[f64; 1]| [crate::path::Path::eval(&path, z[0]).zeta_rate(ud)];
+        let mut z = [zeta];
+        for (k, wk) in w.iter().enumerate() {
+            let mid = crate::math::rk4(&mut f, 0.0, &z, 0.5 * dt);
+            let expect = crate::path::Path::eval(&path, mid[0]).gamma_rate(ud);
+            assert_eq!(*wk, expect, "stage {k}");
+            z = crate::math::rk4(&mut f, 0.0, &z, dt);
+        }
+        let (lo, hi) = w
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+        assert!(
+            hi - lo > 1e-3,
+            "curvature varies along this horizon: {lo}..{hi}"
+        );
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use super::{ClfMode, CostForm, Formulation, LnmpcSettings, OcpError};
 use crate::auxiliary::{InputBox, LyapunovGains};
-use crate::math::{rk4, sat};
+use crate::math::sat;
 use crate::ConfigError;
 
 /// Problem data owned by other parts of a scenario: path speed, VRP offset, input box, Eq. (43) gains.
@@ -114,15 +114,209 @@ pub fn error_dynamics(chi: &[f64; 3], v: [f64; 2], psid_dot: f64, ud: f64, ex: f
     ]
 }
 
+/// Sines and cosines of the headings at which one RK4 stage evaluates (36).
+///
+/// Over a stage the input is held and `ψ̇_d,k` is given, so `ψ̇_e = ω = ψ̇_d,k − r_k` is constant
+/// (36c) and the four RK4 evaluations see only three headings: `ψ_k` (k₁), `ψ_k + ωδ/2` (k₂ and k₃:
+/// the same angle) and `ψ_k + ωδ = ψ_{k+1}` (k₄). With `(s_h, c_h) = (sin, cos)(ωδ/2)`,
+///
+/// ```text
+/// sin(ψ + ωδ/2) = sin ψ · c_h + cos ψ · s_h,    cos(ψ + ωδ/2) = cos ψ · c_h − sin ψ · s_h,
+/// ```
+///
+/// applied twice gives them all from `(sin ψ_k, cos ψ_k)` and one `sin_cos` of the small angle
+/// `ωδ/2` (no range reduction), and the last pair is stage k + 1's first: a rollout costs one
+/// small-angle `sin_cos` per stage instead of four (eight with a sensitivity pass) of the full angle,
+/// which were most of a pass's time. Each rotation has entries rounded once, so the pair drifts from
+/// the unit circle by ≈ 2ε per stage: ≈ 4e-13 after the largest horizon, 1000 stages — the same map as
+/// `sin_cos` at every sub-stage to rounding (tested against that form in this module's tests).
+#[derive(Debug, Clone, Copy)]
+struct StageAngles {
+    /// `(sin, cos) ψ_k`.
+    s0: f64,
+    c0: f64,
+    /// `(sin, cos)(ψ_k + ωδ/2)`.
+    sm: f64,
+    cm: f64,
+    /// `(sin, cos)(ψ_k + ωδ)`.
+    s1: f64,
+    c1: f64,
+}
+
+/// `(sin x, cos x)` for the small angle of [`StageAngles`]: Taylor polynomials for `|x| ≤ 1/8`, else
+/// `f64::sin_cos`.
+///
+/// On the solver's problems `|x| = δ|ψ̇_d − r|/2` is ≈ 0.01 (δ = 0.1 s, `|r| ≤ 0.2` rad/s), and
+/// libm's `sin_cos` spends most of its time on the general case (range reduction, saving and
+/// restoring the rounding mode). Up to `x¹¹` and `x¹⁰` the series' truncation error at `|x| = 1/8` is
+/// below `x¹³/13! ≈ 3e-22` resp. `x¹²/12! ≈ 3e-20`, far under one rounding (1.1e-16), so the result is
+/// libm's to a few units in the last place (tested against it).
+#[inline]
+fn small_angle_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > 0.125 {
+        return x.sin_cos();
+    }
+    let x2 = x * x;
+    let s = x + x
+        * x2
+        * (-1.0 / 6.0
+            + x2 * (1.0 / 120.0
+                + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0 + x2 * (-1.0 / 39_916_800.0)))));
+    let c = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0
+                + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
+    (s, c)
+}
+
+impl StageAngles {
+    #[inline]
+    fn new(s0: f64, c0: f64, omega: f64, h: f64) -> Self {
+        let (sh, ch) = small_angle_sin_cos(0.5 * h * omega);
+        let (sm, cm) = (s0 * ch + c0 * sh, c0 * ch - s0 * sh);
+        let (s1, c1) = (sm * ch + cm * sh, cm * ch - sm * sh);
+        Self {
+            s0,
+            c0,
+            sm,
+            cm,
+            s1,
+            c1,
+        }
+    }
+}
+
+/// The classical RK4 step of (36) written out, with the headings' trigonometry from `a`
+/// ([`StageAngles`]); returns `χ_{k+1}` and the sub-stage points `[x, y]` of k₂, k₃, k₄ (the
+/// sensitivity pass needs them: `f_v` depends on the state).
+#[inline]
+fn rk4_state(
+    chi: &[f64; 3],
+    a: &StageAngles,
+    v: [f64; 2],
+    psid_dot: f64,
+    h: f64,
+    p: &OcpParams,
+) -> ([f64; 3], [[f64; 2]; 3]) {
+    let (x0, y0, psi0) = (chi[0], chi[1], chi[2]);
+    let (u, r) = (v[0], v[1]);
+    let (ud, er) = (p.ud, p.ex * r);
+    let h2 = 0.5 * h;
+    // k_i = f(χ_i): ẋ = r y + U_d cos ψ − u, ẏ = −r x + U_d sin ψ − E_x r (36a, b).
+    let k1x = r * y0 + ud * a.c0 - u;
+    let k1y = -r * x0 + ud * a.s0 - er;
+    let (xa, ya) = (x0 + h2 * k1x, y0 + h2 * k1y);
+    let k2x = r * ya + ud * a.cm - u;
+    let k2y = -r * xa + ud * a.sm - er;
+    let (xb, yb) = (x0 + h2 * k2x, y0 + h2 * k2y);
+    let k3x = r * yb + ud * a.cm - u;
+    let k3y = -r * xb + ud * a.sm - er;
+    let (xc, yc) = (x0 + h * k3x, y0 + h * k3y);
+    let k4x = r * yc + ud * a.c1 - u;
+    let k4y = -r * xc + ud * a.s1 - er;
+    let h6 = h / 6.0;
+    // (36c) is constant over the stage; written as RK4 writes it so that ψ is the same to the bit.
+    let om = psid_dot - r;
+    let next = [
+        x0 + h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+        y0 + h6 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
+        psi0 + h6 * (om + 2.0 * om + 2.0 * om + om),
+    ];
+    (next, [[xa, ya], [xb, yb], [xc, yc]])
+}
+
 /// One RK4 step of (36) over `h` with the input held: `χ_{k+1} = F(χ_k, v_k)`.
+///
+/// Classical RK4 (Butcher 2016, §23) written out for (36), with the trigonometry of the sub-stage
+/// headings by angle addition ([`StageAngles`]). A rollout ([`Objective::cost`]) carries
+/// `(sin ψ, cos ψ)` from stage to stage; this entry point starts it with one `sin_cos`.
 #[inline]
 pub fn stage_map(chi: &[f64; 3], v: [f64; 2], psid_dot: f64, h: f64, p: &OcpParams) -> [f64; 3] {
-    rk4(
-        &mut |_t, x: &[f64; 3]| error_dynamics(x, v, psid_dot, p.ud, p.ex),
-        0.0,
+    let (s, c) = chi[2].sin_cos();
+    rk4_state(
         chi,
+        &StageAngles::new(s, c, psid_dot - v[1], h),
+        v,
+        psid_dot,
         h,
+        p,
     )
+    .0
+}
+
+/// One RK4 stage of a 2-vector `z = (p, q)` with `ż = M z + f(t)`, `M = [[0, r], [−r, 0]]`, given the
+/// forcing at the four evaluations (the rows 0–1 of one sensitivity column; row 2 is known).
+#[inline]
+fn rk4_column(r: f64, h: f64, f: [[f64; 2]; 4]) -> [f64; 2] {
+    let h2 = 0.5 * h;
+    // z₀ = 0 for the columns integrated this way.
+    let (k1p, k1q) = (f[0][0], f[0][1]);
+    let (pa, qa) = (h2 * k1p, h2 * k1q);
+    let (k2p, k2q) = (r * qa + f[1][0], -r * pa + f[1][1]);
+    let (pb, qb) = (h2 * k2p, h2 * k2q);
+    let (k3p, k3q) = (r * qb + f[2][0], -r * pb + f[2][1]);
+    let (pc, qc) = (h * k3p, h * k3q);
+    let (k4p, k4q) = (r * qc + f[3][0], -r * pc + f[3][1]);
+    let h6 = h / 6.0;
+    [
+        h6 * (k1p + 2.0 * k2p + 2.0 * k3p + k4p),
+        h6 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q),
+    ]
+}
+
+/// [`stage_map_sens`] with the trigonometry given.
+#[inline]
+fn rk4_state_sens(
+    chi: &[f64; 3],
+    a: &StageAngles,
+    v: [f64; 2],
+    psid_dot: f64,
+    h: f64,
+    p: &OcpParams,
+) -> ([f64; 3], [f64; 15]) {
+    let (next, mid) = rk4_state(chi, a, v, psid_dot, h, p);
+    let (r, ud, ex) = (v[1], p.ud, p.ex);
+    let h2 = 0.5 * h;
+    // Columns ∂/∂x_e, ∂/∂y_e: ψ-row 0, no forcing, so ż = M z with M = r J, J = [[0, 1], [−1, 0]],
+    // J² = −I, and the RK4 step is the degree-4 Taylor polynomial of exp(hM) (RK4's stability
+    // function): (1 − θ²/2 + θ⁴/24) I + (θ − θ³/6) J with θ = h r.
+    let th = h * r;
+    let q = th * th;
+    let alpha = 1.0 - 0.5 * q + q * q / 24.0;
+    let beta = th * (1.0 - q / 6.0);
+    // Column ∂/∂u: forcing f_u = [−1, 0, 0] constant, z₀ = 0: RK4 gives
+    // h (I + hM/2 + (hM)²/6 + (hM)³/24) f_u = h [−(1 − θ²/6), θ/2 − θ³/24].
+    let bu = [-h * (1.0 - q / 6.0), h * th * (0.5 - q / 24.0)];
+    // Column ∂/∂ψ_e: S₂ = 1, forcing [−U_d sin ψ, U_d cos ψ] at each evaluation's heading.
+    let apsi = rk4_column(
+        r,
+        h,
+        [
+            [-ud * a.s0, ud * a.c0],
+            [-ud * a.sm, ud * a.cm],
+            [-ud * a.sm, ud * a.cm],
+            [-ud * a.s1, ud * a.c1],
+        ],
+    );
+    // Column ∂/∂r: S₂ = −t at the evaluations (0, −h/2, −h/2, −h), forcing
+    // [−U_d sin ψ S₂ + y, U_d cos ψ S₂ − x − E_x] at each evaluation's point.
+    let [[xa, ya], [xb, yb], [xc, yc]] = mid;
+    let br = rk4_column(
+        r,
+        h,
+        [
+            [chi[1], -(chi[0] + ex)],
+            [ud * a.sm * h2 + ya, -ud * a.cm * h2 - (xa + ex)],
+            [ud * a.sm * h2 + yb, -ud * a.cm * h2 - (xb + ex)],
+            [ud * a.s1 * h + yc, -ud * a.c1 * h - (xc + ex)],
+        ],
+    );
+    let sens = [
+        alpha, beta, apsi[0], bu[0], br[0], //
+        -beta, alpha, apsi[1], bu[1], br[1], //
+        0.0, 0.0, 1.0, 0.0, -h,
+    ];
+    (next, sens)
 }
 
 /// One RK4 step with the sensitivities `[A | B] = ∂F/∂(χ, v)` (3×5, row-major).
@@ -130,7 +324,18 @@ pub fn stage_map(chi: &[f64; 3], v: [f64; 2], psid_dot: f64, h: f64, p: &OcpPara
 /// RK4 applied to the state augmented by its variational equation `Ṡ = f_χ S + f_v E`, `S(0) = [I | 0]`,
 /// gives exactly the derivative of the RK4 map (explicit Runge–Kutta methods commute with
 /// linearisation; Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6), so the gradient below is the
-/// exact gradient of the discrete objective, not an approximation of the continuous one.
+/// exact gradient of the discrete objective, not an approximation of the continuous one. With
+///
+/// ```text
+/// f_χ = [[0, r, −U_d sin ψ], [−r, 0, U_d cos ψ], [0, 0, 0]],   f_v = [[−1, y], [0, −x − E_x], [0, −1]],
+/// ```
+///
+/// the ψ-row of `S` is `[0, 0, 1, 0, −t]` (no state feeds ψ̇_e), so only rows 0–1 are integrated, as
+/// 2-vectors under `ż = r J z + forcing`: the columns `∂/∂x_e`, `∂/∂y_e`, `∂/∂u` have constant or zero
+/// forcing and their RK4 step is a polynomial in `θ = δ r` (closed form below), the columns `∂/∂ψ_e`
+/// and `∂/∂r` are stepped through the four evaluations with the state's own sub-stage points and
+/// headings ([`StageAngles`]) — the same RK4 on the same augmented system, written out, so still the
+/// exact derivative of [`stage_map`].
 pub fn stage_map_sens(
     chi: &[f64; 3],
     v: [f64; 2],
@@ -138,41 +343,15 @@ pub fn stage_map_sens(
     h: f64,
     p: &OcpParams,
 ) -> ([f64; 3], [f64; 15]) {
-    let mut x0 = [0.0; 18];
-    x0[..3].copy_from_slice(chi);
-    // S = [I | 0], row-major 3×5 at offset 3.
-    x0[3] = 1.0;
-    x0[3 + 5 + 1] = 1.0;
-    x0[3 + 10 + 2] = 1.0;
-    let (ud, ex) = (p.ud, p.ex);
-    let (u, r) = (v[0], v[1]);
-    let x1 = rk4(
-        &mut |_t, x: &[f64; 18]| {
-            let (s, c) = x[2].sin_cos();
-            let mut d = [0.0; 18];
-            d[0] = r * x[1] + ud * c - u;
-            d[1] = -r * x[0] + ud * s - ex * r;
-            d[2] = psid_dot - r;
-            // f_χ = [[0, r, −U_d sin ψ], [−r, 0, U_d cos ψ], [0, 0, 0]],
-            // f_v = [[−1, y], [0, −x − E_x], [0, −1]].
-            for j in 0..5 {
-                let (s0, s1, s2) = (x[3 + j], x[8 + j], x[13 + j]);
-                d[3 + j] = r * s1 - ud * s * s2;
-                d[8 + j] = -r * s0 + ud * c * s2;
-            }
-            d[3 + 3] -= 1.0;
-            d[3 + 4] += x[1];
-            d[8 + 4] -= x[0] + ex;
-            d[13 + 4] = -1.0;
-            d
-        },
-        0.0,
-        &x0,
+    let (s, c) = chi[2].sin_cos();
+    rk4_state_sens(
+        chi,
+        &StageAngles::new(s, c, psid_dot - v[1], h),
+        v,
+        psid_dot,
         h,
-    );
-    let mut s = [0.0; 15];
-    s.copy_from_slice(&x1[3..]);
-    ([x1[0], x1[1], x1[2]], s)
+        p,
+    )
 }
 
 /// The CLF function `g(χ, v) = x_e(u_h − u) + y_e E_x (r_h − r)` (≤ 0 required; `docs/design/ocp.md`) and its
@@ -356,11 +535,15 @@ impl Objective {
         let mut chi = prob.chi0;
         states[0] = chi;
         let mut j = self.extra_terms(u, prob, None);
+        // (sin ψ_k, cos ψ_k) carried along the rollout (StageAngles).
+        let (mut s, mut c) = chi[2].sin_cos();
         for k in 0..self.n {
             let v = [u[2 * k], u[2 * k + 1]];
             let w = prob.psid_dot[k];
             j += self.stage_cost(&chi, v, w, p) + self.soft_clf_penalty(k, &chi, v, p);
-            chi = stage_map(&chi, v, w, self.dt, p);
+            let a = StageAngles::new(s, c, w - v[1], self.dt);
+            chi = rk4_state(&chi, &a, v, w, self.dt, p).0;
+            (s, c) = (a.s1, a.c1);
             states[k + 1] = chi;
         }
         j + self.terminal(&chi)
@@ -409,12 +592,15 @@ impl Objective {
         let mut chi = prob.chi0;
         states[0] = chi;
         let mut j = 0.0;
+        let (mut s, mut c) = chi[2].sin_cos();
         for k in 0..self.n {
             let v = [u[2 * k], u[2 * k + 1]];
             let w = prob.psid_dot[k];
             j += self.stage_cost(&chi, v, w, p) + self.soft_clf_penalty(k, &chi, v, p);
-            let (next, s) = stage_map_sens(&chi, v, w, self.dt, p);
-            sens[k] = s;
+            let a = StageAngles::new(s, c, w - v[1], self.dt);
+            let (next, sk) = rk4_state_sens(&chi, &a, v, w, self.dt, p);
+            (s, c) = (a.s1, a.c1);
+            sens[k] = sk;
             chi = next;
             states[k + 1] = chi;
         }
@@ -475,6 +661,227 @@ mod tests {
             psid_dot: psid,
             params: OcpParams::default(),
             prev_inputs: &[],
+        }
+    }
+
+    /// The stage map and its sensitivities as they were written before the passes were specialised
+    /// (kept here as the reference): the generic RK4 of `crate::math` on (36), and on (36) augmented by
+    /// its variational equation, with `sin_cos` at every evaluation.
+    mod generic {
+        use super::super::{error_dynamics, OcpParams};
+        use crate::math::rk4;
+
+        pub fn stage_map(chi: &[f64; 3], v: [f64; 2], w: f64, h: f64, p: &OcpParams) -> [f64; 3] {
+            rk4(
+                &mut |_t, x: &[f64; 3]| error_dynamics(x, v, w, p.ud, p.ex),
+                0.0,
+                chi,
+                h,
+            )
+        }
+
+        pub fn stage_map_sens(
+            chi: &[f64; 3],
+            v: [f64; 2],
+            w: f64,
+            h: f64,
+            p: &OcpParams,
+        ) -> ([f64; 3], [f64; 15]) {
+            let mut x0 = [0.0; 18];
+            x0[..3].copy_from_slice(chi);
+            x0[3] = 1.0;
+            x0[3 + 5 + 1] = 1.0;
+            x0[3 + 10 + 2] = 1.0;
+            let (ud, ex) = (p.ud, p.ex);
+            let (u, r) = (v[0], v[1]);
+            let x1 = rk4(
+                &mut |_t, x: &[f64; 18]| {
+                    let (s, c) = x[2].sin_cos();
+                    let mut d = [0.0; 18];
+                    d[0] = r * x[1] + ud * c - u;
+                    d[1] = -r * x[0] + ud * s - ex * r;
+                    d[2] = w - r;
+                    for j in 0..5 {
+                        let (s0, s1, s2) = (x[3 + j], x[8 + j], x[13 + j]);
+                        d[3 + j] = r * s1 - ud * s * s2;
+                        d[8 + j] = -r * s0 + ud * c * s2;
+                    }
+                    d[3 + 3] -= 1.0;
+                    d[3 + 4] += x[1];
+                    d[8 + 4] -= x[0] + ex;
+                    d[13 + 4] = -1.0;
+                    d
+                },
+                0.0,
+                &x0,
+                h,
+            );
+            let mut s = [0.0; 15];
+            s.copy_from_slice(&x1[3..]);
+            ([x1[0], x1[1], x1[2]], s)
+        }
+    }
+
+    /// `‖a − b‖∞ / ‖b‖∞` (0 when both are 0).
+    fn rel(a: &[f64], b: &[f64]) -> f64 {
+        let d = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        let n = b.iter().map(|y| y.abs()).fold(0.0, f64::max);
+        if d == 0.0 {
+            0.0
+        } else {
+            d / n
+        }
+    }
+
+    /// Column j of a row-major 3×5 sensitivity.
+    fn col(s: &[f64; 15], j: usize) -> [f64; 3] {
+        [s[j], s[5 + j], s[10 + j]]
+    }
+
+    #[test]
+    fn small_angle_sin_cos_is_libm_to_a_few_ulps() {
+        // Both branches (the series up to |x| = 1/8, libm beyond), against f64::sin_cos.
+        let mut rng = Rng::new(17);
+        for i in 0..100_000 {
+            let x = match i % 3 {
+                0 => rng.uniform_in(-0.125, 0.125),
+                1 => rng.uniform_in(-1e-3, 1e-3),
+                _ => rng.uniform_in(-3.0, 3.0),
+            };
+            let (s, c) = small_angle_sin_cos(x);
+            let (s_ref, c_ref) = x.sin_cos();
+            assert!(
+                (s - s_ref).abs() <= 4.0 * f64::EPSILON * s_ref.abs(),
+                "sin {x}: {s} vs {s_ref}"
+            );
+            assert!(
+                (c - c_ref).abs() <= 4.0 * f64::EPSILON,
+                "cos {x}: {c} vs {c_ref}"
+            );
+        }
+        assert_eq!(small_angle_sin_cos(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn written_out_stage_is_the_generic_rk4_to_rounding() {
+        // Random states (headings well outside ±π, so the angle addition is checked where range
+        // reduction matters), inputs in and far outside the box, steps up to 1 s, and random U_d, E_x:
+        // the state and every sensitivity column agree norm-wise to 1e-12 (observed ≤ 5e-15).
+        let mut rng = Rng::new(11);
+        let mut worst = 0.0f64;
+        for i in 0..20_000 {
+            let p = OcpParams {
+                ud: rng.uniform_in(0.05, 3.0),
+                ex: rng.uniform_in(0.05, 5.0),
+                ..OcpParams::default()
+            };
+            let chi = [
+                rng.uniform_in(-30.0, 30.0),
+                rng.uniform_in(-30.0, 30.0),
+                rng.uniform_in(-50.0, 50.0),
+            ];
+            let v = [rng.uniform_in(-2.0, 3.0), rng.uniform_in(-1.5, 1.5)];
+            let w = rng.uniform_in(-0.5, 0.5);
+            let h = [0.1, 0.05, 0.3, 1.0][i % 4];
+            let x_ref = generic::stage_map(&chi, v, w, h, &p);
+            let (xs_ref, s_ref) = generic::stage_map_sens(&chi, v, w, h, &p);
+            let x = stage_map(&chi, v, w, h, &p);
+            let (xs, s) = stage_map_sens(&chi, v, w, h, &p);
+            // The generic augmented RK4 integrates the state exactly as the plain one does.
+            assert_eq!(xs_ref, x_ref);
+            assert_eq!(xs, x, "one written-out state for both passes");
+            worst = worst.max(rel(&x, &x_ref));
+            for j in 0..5 {
+                worst = worst.max(rel(&col(&s, j), &col(&s_ref, j)));
+            }
+            assert!(
+                worst <= 1e-12,
+                "chi {chi:?} v {v:?} w {w} h {h} p {p:?}: {x:?} vs {x_ref:?}, {s:?} vs {s_ref:?}"
+            );
+        }
+        assert!(
+            worst > 0.0,
+            "the two forms differ somewhere (else this tests nothing new)"
+        );
+    }
+
+    #[test]
+    fn rollouts_with_carried_trigonometry_are_the_generic_ones_to_rounding() {
+        // Objective::cost and cost_grad carry (sin ψ, cos ψ) from stage to stage; over the longest
+        // horizon the settings allow (1000 stages) their states, sensitivities and cost still agree
+        // with stage-by-stage generic RK4 to 1e-12.
+        let mut rng = Rng::new(5);
+        for n in [50usize, 1000] {
+            let s = LnmpcSettings {
+                horizon_steps: n,
+                ..LnmpcSettings::paper()
+            };
+            let obj = Objective::new(&s);
+            let psid: Vec<f64> = (0..n).map(|_| rng.uniform_in(-0.1, 0.1)).collect();
+            let mut prob = problem(&psid);
+            prob.chi0 = [
+                rng.uniform_in(-10.0, 10.0),
+                rng.uniform_in(-10.0, 10.0),
+                2.5,
+            ];
+            let u: Vec<f64> = (0..2 * n)
+                .map(|i| {
+                    if i % 2 == 0 {
+                        rng.uniform_in(0.0, 1.0)
+                    } else {
+                        rng.uniform_in(-0.2, 0.2)
+                    }
+                })
+                .collect();
+            let p = &prob.params;
+            let mut chi = prob.chi0;
+            let mut states_ref = vec![chi];
+            let mut sens_ref = Vec::new();
+            let mut j_ref = 0.0;
+            for k in 0..n {
+                let v = [u[2 * k], u[2 * k + 1]];
+                j_ref += s.dt
+                    * (s.q_diag[0] * chi[0] * chi[0]
+                        + s.q_diag[1] * chi[1] * chi[1]
+                        + s.q_diag[2] * chi[2] * chi[2]
+                        + s.r_diag[0] * v[0] * v[0]
+                        + s.r_diag[1] * v[1] * v[1]);
+                sens_ref.push(generic::stage_map_sens(&chi, v, psid[k], s.dt, p).1);
+                chi = generic::stage_map(&chi, v, psid[k], s.dt, p);
+                states_ref.push(chi);
+            }
+            let mut st = vec![[0.0; 3]; n + 1];
+            let mut se = vec![[0.0; 15]; n];
+            let mut g = vec![0.0; 2 * n];
+            let j = obj.cost(&u, &prob, &mut st);
+            assert!(
+                ((j - j_ref) / j_ref).abs() <= 1e-12,
+                "n {n}: {j} vs {j_ref}"
+            );
+            let flat = |v: &[[f64; 3]]| v.iter().flatten().copied().collect::<Vec<f64>>();
+            assert!(
+                rel(&flat(&st), &flat(&states_ref)) <= 1e-12,
+                "n {n}: cost states"
+            );
+            let jg = obj.cost_grad(&u, &prob, &mut st, &mut se, &mut g);
+            assert!(
+                ((jg - j_ref) / j_ref).abs() <= 1e-12,
+                "n {n}: {jg} vs {j_ref}"
+            );
+            assert!(
+                rel(&flat(&st), &flat(&states_ref)) <= 1e-12,
+                "n {n}: gradient states"
+            );
+            for k in 0..n {
+                for c in 0..5 {
+                    let e = rel(&col(&se[k], c), &col(&sens_ref[k], c));
+                    assert!(e <= 1e-12, "n {n} stage {k} column {c}: {e:e}");
+                }
+            }
         }
     }
 
