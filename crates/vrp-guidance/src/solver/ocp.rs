@@ -227,9 +227,17 @@ fn rk4_state(
 
 /// One RK4 step of (36) over `h` with the input held: `χ_{k+1} = F(χ_k, v_k)`.
 ///
-/// Classical RK4 (Butcher 2016, §23) written out for (36), with the trigonometry of the sub-stage
-/// headings by angle addition ([`StageAngles`]). A rollout ([`Objective::cost`]) carries
-/// `(sin ψ, cos ψ)` from stage to stage; this entry point starts it with one `sin_cos`.
+/// Classical RK4 (Butcher 2016, §23) written out for (36). `ψ̇_e = ω = ψ̇_d − r` is constant over the
+/// stage, so the four evaluations see the headings `ψ_k`, `ψ_k + ωδ/2` (twice) and `ψ_k + ωδ`, whose
+/// sines and cosines come by angle addition from `(sin ψ_k, cos ψ_k)` and one `sin_cos` of the small
+/// angle `ωδ/2`:
+///
+/// ```text
+/// sin(ψ + ωδ/2) = sin ψ · cos(ωδ/2) + cos ψ · sin(ωδ/2),   cos(ψ + ωδ/2) = cos ψ · cos(ωδ/2) − sin ψ · sin(ωδ/2).
+/// ```
+///
+/// A rollout ([`Objective::cost`]) carries `(sin ψ, cos ψ)` from stage to stage; this entry point
+/// starts it with one `sin_cos`. The same map as RK4 with `sin_cos` at every evaluation, to rounding.
 #[inline]
 pub fn stage_map(chi: &[f64; 3], v: [f64; 2], psid_dot: f64, h: f64, p: &OcpParams) -> [f64; 3] {
     let (s, c) = chi[2].sin_cos();
@@ -334,7 +342,7 @@ fn rk4_state_sens(
 /// 2-vectors under `ż = r J z + forcing`: the columns `∂/∂x_e`, `∂/∂y_e`, `∂/∂u` have constant or zero
 /// forcing and their RK4 step is a polynomial in `θ = δ r` (closed form below), the columns `∂/∂ψ_e`
 /// and `∂/∂r` are stepped through the four evaluations with the state's own sub-stage points and
-/// headings ([`StageAngles`]) — the same RK4 on the same augmented system, written out, so still the
+/// headings (angle addition, as in [`stage_map`]) — the same RK4 on the same augmented system, written out, so still the
 /// exact derivative of [`stage_map`].
 pub fn stage_map_sens(
     chi: &[f64; 3],
