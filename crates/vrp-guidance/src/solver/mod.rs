@@ -59,7 +59,7 @@ pub mod ocp;
 pub mod panoc;
 
 pub use ocp::{OcpParams, OcpProblem};
-pub use panoc::{InitialGuess, LnmpcSolver, SolveOutcome};
+pub use panoc::{InitialGuess, LnmpcSolver, SolveOutcome, SolveWork};
 
 use crate::ConfigError;
 use thiserror::Error;

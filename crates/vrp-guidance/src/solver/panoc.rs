@@ -65,6 +65,31 @@ pub struct SolveOutcome {
     pub residual: f64,
     /// Objective evaluations with gradient (forward + adjoint passes).
     pub gradient_evaluations: u32,
+    /// The work of the solve counted in passes over the horizon, deterministic (unlike
+    /// [`Self::solve_time_us`]): see [`SolveWork`].
+    pub work: SolveWork,
+}
+
+/// The work of one solve counted in O(N) passes over the horizon: a machine-independent cost
+/// measure next to the wall time. One *baseline pass* is one [`Self::gradient_passes`] unit (a
+/// forward RK4 rollout with sensitivities and the adjoint sweep, `Objective::cost_grad`); a cost pass
+/// (forward rollout only) and a Gauss–Newton direction (one Riccati recursion) cost a fraction of it
+/// (measured in `BENCHMARKS.md`, "LNMPC solver").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SolveWork {
+    /// Objective + gradient evaluations (forward + adjoint passes) = [`SolveOutcome::gradient_evaluations`].
+    pub gradient_passes: u32,
+    /// Objective-only evaluations (forward rollouts without sensitivities).
+    pub cost_passes: u32,
+    /// Gauss–Newton directions computed (Riccati recursions).
+    pub gn_directions: u32,
+    /// Gauss–Newton directions the line search cut back (τ < 1).
+    pub gn_cutbacks: u32,
+    /// L-BFGS directions computed (`rti` mode, a failed Riccati recursion, or after the switch from
+    /// Gauss–Newton to L-BFGS).
+    pub lbfgs_directions: u32,
+    /// Halvings of the step size γ by the Lipschitz check.
+    pub step_halvings: u32,
 }
 
 /// The LNMPC solver with its workspace.
@@ -107,6 +132,8 @@ pub struct LnmpcSolver {
     solves: u64,
     /// Lipschitz estimate at the end of the last solve (0: none), carried into warm starts.
     lip: f64,
+    /// Work counters of the solve in progress.
+    work: SolveWork,
 }
 
 impl LnmpcSolver {
@@ -146,6 +173,7 @@ impl LnmpcSolver {
             has_solution: false,
             solves: 0,
             lip: 0.0,
+            work: SolveWork::default(),
         })
     }
 
@@ -355,7 +383,7 @@ impl LnmpcSolver {
 
     /// Lipschitz estimate of ∇J by a small perturbation of `self.u` (OpEn's initialisation); uses
     /// `self.grad` at `self.u`.
-    fn estimate_lipschitz(&mut self, prob: &OcpProblem<'_>, evals: &mut u32) -> f64 {
+    fn estimate_lipschitz(&mut self, prob: &OcpProblem<'_>) -> f64 {
         let n2 = self.u.len();
         let mut hh = 0.0;
         for i in 0..n2 {
@@ -370,7 +398,7 @@ impl LnmpcSolver {
             &mut self.sens,
             &mut self.grad_new,
         );
-        *evals += 1;
+        self.work.gradient_passes += 1;
         let mut dg = 0.0;
         for i in 0..n2 {
             dg += (self.grad_new[i] - self.grad[i]).powi(2);
@@ -509,20 +537,21 @@ impl LnmpcSolver {
         let cold = matches!(guess, InitialGuess::Cold);
         self.solves += 1;
         let half = clf_halfplane(&prob.chi0, &prob.params);
-        let (status, iterations, residual, evals) = if cold {
+        self.work = SolveWork::default();
+        let (status, iterations, residual) = if cold {
             // Multi-start: keep the lowest-cost solution (in `best_u`), sum the work.
             let mut best: Option<(f64, SolverStatus, f64)> = None;
-            let (mut its, mut evs) = (0u32, 0u32);
+            let mut its = 0u32;
             for start in [
                 InitialGuess::Auxiliary,
                 InitialGuess::Steady,
                 InitialGuess::Zero,
             ] {
                 self.initial_guess(prob, start)?;
-                let (st, it, res, ev) = self.panoc(prob, half, t0, false);
+                let (st, it, res) = self.panoc(prob, half, t0, false);
                 its += it;
-                evs += ev;
                 let c = self.obj.cost(&self.ubar, prob, &mut self.states);
+                self.work.cost_passes += 1;
                 let better = match best {
                     None => true,
                     Some((bc, bst, _)) => {
@@ -541,13 +570,14 @@ impl LnmpcSolver {
             }
             self.ubar.copy_from_slice(&self.best_u);
             let (_, st, res) = best.unwrap_or((f64::NAN, SolverStatus::NumericalFailure, f64::NAN));
-            (st, its, res, evs)
+            (st, its, res)
         } else {
             self.initial_guess(prob, guess)?;
             self.panoc(prob, half, t0, warm)
         };
         // Publish the solution ubar (feasible by construction) and its predicted states.
         let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
+        self.work.cost_passes += 1;
         for k in 0..n {
             self.sol[k] = [self.ubar[2 * k], self.ubar[2 * k + 1]];
         }
@@ -584,18 +614,20 @@ impl LnmpcSolver {
             clf_active,
             first_input: first,
             residual,
-            gradient_evaluations: evals,
+            gradient_evaluations: self.work.gradient_passes,
+            work: self.work,
         })
     }
 
-    /// The PANOC loop; leaves the answer in `self.ubar`. Returns (status, iterations, residual, evals).
+    /// The PANOC loop; leaves the answer in `self.ubar`, counts its work in `self.work`. Returns
+    /// (status, iterations, residual).
     fn panoc(
         &mut self,
         prob: &OcpProblem<'_>,
         half: ([f64; 2], f64),
         t0: Instant,
         warm: bool,
-    ) -> (SolverStatus, u32, f64, u32) {
+    ) -> (SolverStatus, u32, f64) {
         let s = &self.settings;
         let (limit, check_conv) = match s.mode {
             SolverMode::Converged => (s.max_iterations, true),
@@ -615,7 +647,6 @@ impl LnmpcSolver {
             self.mem_len = 0;
             self.mem_head = 0;
         }
-        let mut evals = 0u32;
 
         // Start from a feasible point.
         let mut u = std::mem::take(&mut self.u);
@@ -628,16 +659,16 @@ impl LnmpcSolver {
             &mut self.sens,
             &mut self.grad,
         );
-        evals += 1;
+        self.work.gradient_passes += 1;
         if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
             self.ubar.copy_from_slice(&self.u);
-            return (SolverStatus::NumericalFailure, 0, f64::NAN, evals);
+            return (SolverStatus::NumericalFailure, 0, f64::NAN);
         }
         let n2 = self.u.len();
         let mut lip = if carry {
             self.lip
         } else {
-            self.estimate_lipschitz(prob, &mut evals)
+            self.estimate_lipschitz(prob)
         };
         let mut gamma = 0.95 / lip;
 
@@ -653,10 +684,11 @@ impl LnmpcSolver {
             let mut tries = 0;
             loop {
                 let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states_bar);
+                self.work.cost_passes += 1;
                 let rr = dot(&self.r, &self.r);
                 let gr = dot(&self.grad, &self.r);
                 if !f_bar.is_finite() {
-                    return (SolverStatus::NumericalFailure, it, f64::NAN, evals);
+                    return (SolverStatus::NumericalFailure, it, f64::NAN);
                 }
                 if f_bar <= f_u - gr + 0.5 * lip * rr + 1e-12 * f_u.abs() || tries >= 60 {
                     self.lip = lip;
@@ -664,6 +696,7 @@ impl LnmpcSolver {
                 }
                 lip *= 2.0;
                 gamma *= 0.5;
+                self.work.step_halvings += 1;
                 self.mem_len = 0;
                 self.mem_head = 0;
                 tries += 1;
@@ -676,22 +709,26 @@ impl LnmpcSolver {
             // 2. Termination.
             let res = inf_norm(&self.r) / gamma;
             if !res.is_finite() {
-                return (SolverStatus::NumericalFailure, it, res, evals);
+                return (SolverStatus::NumericalFailure, it, res);
             }
             if check_conv && res <= tol {
-                return (SolverStatus::Converged, it, res, evals);
+                return (SolverStatus::Converged, it, res);
             }
             if it >= limit {
-                return (SolverStatus::MaxIterations, it, res, evals);
+                return (SolverStatus::MaxIterations, it, res);
             }
             if t0.elapsed().as_secs_f64() * 1e6 > budget {
-                return (SolverStatus::TimeOut, it, res, evals);
+                return (SolverStatus::TimeOut, it, res);
             }
             // 3. Direction (Gauss–Newton on the free inputs in `converged` mode, else L-BFGS) and
             //    FBE line search.
             let gn_step = use_gn && self.gn_direction(prob, half, gamma);
+            if use_gn {
+                self.work.gn_directions += 1;
+            }
             if !gn_step {
                 self.lbfgs_direction();
+                self.work.lbfgs_directions += 1;
             }
             let rr = dot(&self.r, &self.r);
             let phi = f_u - dot(&self.grad, &self.r) + rr / (2.0 * gamma);
@@ -712,7 +749,7 @@ impl LnmpcSolver {
                     &mut self.sens,
                     &mut self.grad_new,
                 );
-                evals += 1;
+                self.work.gradient_passes += 1;
                 let mut ubar_new = std::mem::take(&mut self.ubar_new);
                 let mut r_new = std::mem::take(&mut self.r_new);
                 self.forward_backward(
@@ -737,10 +774,11 @@ impl LnmpcSolver {
                 }
             };
             if !f_new.is_finite() {
-                return (SolverStatus::NumericalFailure, it, f64::NAN, evals);
+                return (SolverStatus::NumericalFailure, it, f64::NAN);
             }
             if gn_step && tau < 1.0 {
                 gn_rejects += 1;
+                self.work.gn_cutbacks += 1;
                 if gn_rejects >= GN_REJECTS {
                     use_gn = false;
                 }
