@@ -264,6 +264,72 @@ fn trace_step(rec: &Recording, t: f64) {
     }
 }
 
+/// Closed-loop runs of both presets per candidate: tracking (IAE), the chatter index and effort
+/// (`metrics` module), solver work per step.
+fn closed_loop_table(specs: &[String]) -> Result<(), Box<dyn Error>> {
+    use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
+    use vrp_guidance::sim::MemoryRecorder;
+    println!("| candidate | scenario | IAE x+y (s) | RMS Δu_ref (m/s) | max Δu_ref (m/s) | RMS Δr_ref (rad/s) | RMS Δτ_X (N) | RMS Δτ_N (N·m) | τ_X sat (%) | ∫τ_X² (N²s) | p50 solve (µs) | mean iterations | fallbacks |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (preset, key) in [
+        ("paper-constant-current", "i"),
+        ("paper-varying-current", "ii"),
+    ] {
+        for spec in specs {
+            let mut sc = Scenario::preset(preset)?;
+            let (s, cold) = parse(spec, &sc.guidance.lnmpc)?;
+            sc.guidance.lnmpc = LnmpcSettings {
+                warm_start: !cold,
+                ..s
+            };
+            let mut sim = sc.build()?;
+            let mut rec = MemoryRecorder::default();
+            sim.run_for(sc.duration, &mut rec)?;
+            if let Ok(dir) = std::env::var("LNMPC_REPLAY_DUMP") {
+                use std::fmt::Write;
+                let mut f = String::from("t,u_ref,r_ref,tau_x,tau_n,x_e,y_e,psi_e,clf_active\n");
+                for x in &rec.samples {
+                    writeln!(
+                        f,
+                        "{},{},{},{},{},{},{},{},{}",
+                        x.t,
+                        x.command.u_ref,
+                        x.command.r_ref,
+                        x.tau.surge,
+                        x.tau.yaw,
+                        x.errors.x_e,
+                        x.errors.y_e,
+                        x.errors.psi_e,
+                        x.guidance.clf_active.unwrap_or(false) as u8
+                    )?;
+                }
+                std::fs::write(format!("{dir}/{spec}-{key}.csv"), f)?;
+            }
+            let m = RunMetrics::compute(&rec.samples, &MetricsSettings::default())?;
+            let its: f64 = rec
+                .samples
+                .iter()
+                .map(|x| x.guidance.iterations.unwrap_or(0) as f64)
+                .sum::<f64>()
+                / rec.samples.len() as f64;
+            println!(
+                "| {spec} | ({key}) | {:.2} | {:.4} | {:.3} | {:.4} | {:.3} | {:.3} | {:.2} | {:.3e} | {:.0} | {its:.2} | {} |",
+                m.iae(),
+                m.chatter_rms_du_ref,
+                m.chatter_max_du_ref,
+                m.chatter_rms_dr_ref,
+                m.chatter_rms_dtau_x,
+                m.chatter_rms_dtau_n,
+                100.0 * m.sat_fraction_surge,
+                m.effort_surge,
+                m.solve_times.map_or(0.0, |t| t.p50),
+                m.fallbacks
+            );
+        }
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut slowest = 0usize;
@@ -276,8 +342,13 @@ fn main() -> Result<(), Box<dyn Error>> {
         trace.push(args.get(i + 1).and_then(|v| v.parse().ok()).unwrap_or(100.0));
         args.drain(i..(i + 2).min(args.len()));
     }
+    let closed_loop = args.iter().any(|a| a == "--closed-loop");
+    args.retain(|a| a != "--closed-loop");
     if args.is_empty() {
         args = vec!["default".into(), "mode=rti".into()];
+    }
+    if closed_loop {
+        return closed_loop_table(&args);
     }
     for preset in ["paper-constant-current", "paper-varying-current"] {
         let rec = record(preset)?;
@@ -313,6 +384,14 @@ fn main() -> Result<(), Box<dyn Error>> {
             let (s, cold) = parse(spec, &rec.settings)?;
             let r = replay(&rec, &s, cold);
             let m = r.outcomes.len();
+            if let Ok(dir) = std::env::var("LNMPC_REPLAY_DUMP") {
+                use std::fmt::Write;
+                let mut f = String::from("t,u0,r0,u0_ref,r0_ref\n");
+                for ((st, v), w) in rec.steps.iter().zip(&r.first).zip(&reference) {
+                    writeln!(f, "{},{},{},{},{}", st.t, v[0], v[1], w[0], w[1])?;
+                }
+                std::fs::write(format!("{dir}/replay-{spec}-{}.csv", rec.preset), f)?;
+            }
             let passes: Vec<f64> = r
                 .outcomes
                 .iter()
@@ -363,6 +442,13 @@ fn main() -> Result<(), Box<dyn Error>> {
                     }
                 }
                 println!("  iterations per step after t = 30 s (0 … 10, ≥ 11): {hist:?}");
+                if std::env::var("LNMPC_REPLAY_T").is_ok() {
+                    for (o, st) in r.outcomes.iter().zip(&rec.steps) {
+                        if st.t > 36.5 && st.t < 37.6 {
+                            println!("    t {:.1} residual {:.3e} cost {:.6} v0 {:?}", st.t, o.residual, o.cost, o.first_input);
+                        }
+                    }
+                }
                 let mut idx: Vec<usize> = (0..m).collect();
                 idx.sort_by(|a, b| passes[*b].total_cmp(&passes[*a]));
                 println!("  slowest {slowest} by passes: t (s) | χ̂ | status | iterations | grad/cost/gn passes | GN cut-backs | L-BFGS | γ halvings | µs");

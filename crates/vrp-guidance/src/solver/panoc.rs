@@ -14,7 +14,10 @@
 //!
 //! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
 
-use super::ocp::{clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpProblem};
+use super::ocp::{
+    clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpParams, OcpProblem,
+};
+use crate::guidance::InputBox;
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
 use crate::ConfigError;
 use std::time::Instant;
@@ -134,6 +137,10 @@ pub struct LnmpcSolver {
     lip: f64,
     /// Work counters of the solve in progress.
     work: SolveWork,
+    /// Newton (structured second-order) directions instead of Gauss–Newton ones.
+    newton: bool,
+    /// The same for the steps of `rti` mode.
+    rti_newton: bool,
 }
 
 impl LnmpcSolver {
@@ -174,6 +181,8 @@ impl LnmpcSolver {
             solves: 0,
             lip: 0.0,
             work: SolveWork::default(),
+            newton: true,
+            rti_newton: false,
         })
     }
 
@@ -538,7 +547,7 @@ impl LnmpcSolver {
         self.solves += 1;
         let half = clf_halfplane(&prob.chi0, &prob.params);
         self.work = SolveWork::default();
-        let (status, iterations, residual) = if cold {
+        let outcome = if cold {
             // Multi-start: keep the lowest-cost solution (in `best_u`), sum the work.
             let mut best: Option<(f64, SolverStatus, f64)> = None;
             let mut its = 0u32;
@@ -548,10 +557,15 @@ impl LnmpcSolver {
                 InitialGuess::Zero,
             ] {
                 self.initial_guess(prob, start)?;
-                let (st, it, res) = self.panoc(prob, half, t0, false);
+                let (st, it, res, known) = self.panoc(prob, half, t0, false);
                 its += it;
-                let c = self.obj.cost(&self.ubar, prob, &mut self.states);
-                self.work.cost_passes += 1;
+                let c = match known {
+                    Some(c) => c,
+                    None => {
+                        self.work.cost_passes += 1;
+                        self.obj.cost(&self.ubar, prob, &mut self.states)
+                    }
+                };
                 let better = match best {
                     None => true,
                     Some((bc, bst, _)) => {
@@ -570,14 +584,24 @@ impl LnmpcSolver {
             }
             self.ubar.copy_from_slice(&self.best_u);
             let (_, st, res) = best.unwrap_or((f64::NAN, SolverStatus::NumericalFailure, f64::NAN));
-            (st, its, res)
+            (st, its, res, None)
         } else {
             self.initial_guess(prob, guess)?;
             self.panoc(prob, half, t0, warm)
         };
-        // Publish the solution ubar (feasible by construction) and its predicted states.
-        let cost = self.obj.cost(&self.ubar, prob, &mut self.states);
-        self.work.cost_passes += 1;
+        let (status, iterations, residual, known) = outcome;
+        // Publish the solution ubar (feasible by construction) and its predicted states: from the
+        // solve's last Lipschitz check when it ended there (`states_bar` at `ubar`), else one pass.
+        let cost = match known {
+            Some(c) => {
+                self.states.copy_from_slice(&self.states_bar);
+                c
+            }
+            None => {
+                self.work.cost_passes += 1;
+                self.obj.cost(&self.ubar, prob, &mut self.states)
+            }
+        };
         for k in 0..n {
             self.sol[k] = [self.ubar[2 * k], self.ubar[2 * k + 1]];
         }
@@ -627,18 +651,17 @@ impl LnmpcSolver {
         half: ([f64; 2], f64),
         t0: Instant,
         warm: bool,
-    ) -> (SolverStatus, u32, f64) {
+    ) -> (SolverStatus, u32, f64, Option<f64>) {
         let s = &self.settings;
-        let (limit, check_conv) = match s.mode {
-            SolverMode::Converged => (s.max_iterations, true),
-            SolverMode::Rti => (s.rti_iterations, false),
+        let (limit, rti) = match s.mode {
+            SolverMode::Converged => (s.max_iterations, false),
+            SolverMode::Rti => (s.rti_iterations, true),
         };
         let (tol, budget) = (s.tolerance, s.time_budget_us.unwrap_or(f64::INFINITY));
-        // Gauss–Newton directions in `converged` mode until they have been cut back by the line
-        // search `GN_REJECTS` times in this solve (far from the path, or a chattering active set),
-        // then L-BFGS, which carries its pairs from the Gauss–Newton steps. `rti` keeps L-BFGS: its
-        // per-iteration cost is what the 50 µs target is about.
-        let mut use_gn = s.mode == SolverMode::Converged;
+        // Gauss–Newton directions until they have been cut back by the line search `GN_REJECTS`
+        // times in this solve (far from the path, or a chattering active set), then L-BFGS, which
+        // carries its pairs from the Gauss–Newton steps.
+        let mut use_gn = true;
         let mut gn_rejects = 0u32;
         let carry = warm && s.lbfgs_warm && self.lip > 0.0;
         if carry {
@@ -662,15 +685,22 @@ impl LnmpcSolver {
         self.work.gradient_passes += 1;
         if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
             self.ubar.copy_from_slice(&self.u);
-            return (SolverStatus::NumericalFailure, 0, f64::NAN);
+            return (SolverStatus::NumericalFailure, 0, f64::NAN, None);
         }
         let n2 = self.u.len();
-        let mut lip = if carry {
+        // A warm start keeps the step size of the previous solve (the problem changes little from
+        // one guidance step to the next; the check below still doubles L where it must): no
+        // estimation pass, and no halving pass in nearly every solve (`docs/solver.md`).
+        let mut lip = if warm && self.lip > 0.0 {
             self.lip
         } else {
             self.estimate_lipschitz(prob)
         };
         let mut gamma = 0.95 / lip;
+        if rti {
+            self.lip = lip;
+            return self.rti_iterations(prob, half, gamma, limit, f_u);
+        }
 
         let mut ubar = std::mem::take(&mut self.ubar);
         let mut r = std::mem::take(&mut self.r);
@@ -682,17 +712,23 @@ impl LnmpcSolver {
         loop {
             // 1. Lipschitz check at ubar: J(ū) ≤ J(u) − ∇Jᵀr + L/2‖r‖².
             let mut tries = 0;
-            loop {
+            let f_bar = loop {
                 let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states_bar);
                 self.work.cost_passes += 1;
                 let rr = dot(&self.r, &self.r);
                 let gr = dot(&self.grad, &self.r);
                 if !f_bar.is_finite() {
-                    return (SolverStatus::NumericalFailure, it, f64::NAN);
+                    return (SolverStatus::NumericalFailure, it, f64::NAN, None);
                 }
                 if f_bar <= f_u - gr + 0.5 * lip * rr + 1e-12 * f_u.abs() || tries >= 60 {
                     self.lip = lip;
-                    break;
+                    break f_bar;
+                }
+                if t0.elapsed().as_secs_f64() * 1e6 > budget {
+                    // Out of time in the check: `ū` is feasible and `f_bar` is its cost.
+                    self.lip = lip;
+                    let res = inf_norm(&self.r) / gamma;
+                    return (SolverStatus::TimeOut, it, res, Some(f_bar));
                 }
                 lip *= 2.0;
                 gamma *= 0.5;
@@ -705,23 +741,23 @@ impl LnmpcSolver {
                 self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
                 self.ubar = ubar;
                 self.r = r;
-            }
-            // 2. Termination.
+            };
+            // 2. Termination. `ū` is what a solve returns, and `f_bar`, `states_bar` are its cost and
+            //    predicted states: the publication needs no further pass.
             let res = inf_norm(&self.r) / gamma;
             if !res.is_finite() {
-                return (SolverStatus::NumericalFailure, it, res);
+                return (SolverStatus::NumericalFailure, it, res, None);
             }
-            if check_conv && res <= tol {
-                return (SolverStatus::Converged, it, res);
+            if res <= tol {
+                return (SolverStatus::Converged, it, res, Some(f_bar));
             }
             if it >= limit {
-                return (SolverStatus::MaxIterations, it, res);
+                return (SolverStatus::MaxIterations, it, res, Some(f_bar));
             }
-            if t0.elapsed().as_secs_f64() * 1e6 > budget {
-                return (SolverStatus::TimeOut, it, res);
+            let over_budget = || t0.elapsed().as_secs_f64() * 1e6 > budget;
+            if over_budget() {
+                return (SolverStatus::TimeOut, it, res, Some(f_bar));
             }
-            // 3. Direction (Gauss–Newton on the free inputs in `converged` mode, else L-BFGS) and
-            //    FBE line search.
             let gn_step = use_gn && self.gn_direction(prob, half, gamma);
             if use_gn {
                 self.work.gn_directions += 1;
@@ -729,6 +765,18 @@ impl LnmpcSolver {
             if !gn_step {
                 self.lbfgs_direction();
                 self.work.lbfgs_directions += 1;
+            } else {
+                // The step to Π(u + d): inputs the Gauss–Newton step would push through a bound
+                // stop on it (still a PANOC direction; fewer cut-backs where the active set changes).
+                let mut t = std::mem::take(&mut self.u_new);
+                for i in 0..n2 {
+                    t[i] = self.u[i] + self.d[i];
+                }
+                self.project(&mut t, prob, half);
+                for i in 0..n2 {
+                    self.d[i] = t[i] - self.u[i];
+                }
+                self.u_new = t;
             }
             let rr = dot(&self.r, &self.r);
             let phi = f_u - dot(&self.grad, &self.r) + rr / (2.0 * gamma);
@@ -768,13 +816,18 @@ impl LnmpcSolver {
                 if tau == 0.0 || (phi_new.is_finite() && phi_new <= phi - sigma * rr) {
                     break f_new;
                 }
+                if over_budget() {
+                    // `ū`, `f_bar` and `states_bar` are still those of the current iterate.
+                    let res = inf_norm(&self.r) / gamma;
+                    return (SolverStatus::TimeOut, it, res, Some(f_bar));
+                }
                 tau *= 0.5;
                 if tau < 1.0 / 1024.0 {
                     tau = 0.0;
                 }
             };
             if !f_new.is_finite() {
-                return (SolverStatus::NumericalFailure, it, f64::NAN);
+                return (SolverStatus::NumericalFailure, it, f64::NAN, None);
             }
             if gn_step && tau < 1.0 {
                 gn_rejects += 1;
@@ -791,6 +844,80 @@ impl LnmpcSolver {
             f_u = f_new;
             it += 1;
         }
+    }
+
+    /// `rti` mode: `iterations` Gauss–Newton steps from the warm start `self.u` (projected, with
+    /// `f_u = J(u)` and `self.grad`, `self.sens`, `self.states` at it), each `u ← Π(u + τ d)` with
+    /// the Gauss–Newton direction `d` of [`Self::gn_direction`] (the projected-gradient step
+    /// `d = −R(u)` if its subproblem fails). `τ = 1` unless the cost test
+    /// `J(Π(u + τd)) ≤ J(u) + 10⁻⁴ ∇J(u)ᵀ(Π(u + τd) − u)` fails, then `τ = ½, ¼, ⅛` and at last 0 (the
+    /// iterate stays). The test costs nothing when it passes at `τ = 1` on the last iteration: its
+    /// cost pass is the one that publishes the result. No Lipschitz check, no convergence test: per
+    /// iteration one Riccati recursion and one cost pass (and one gradient pass before every
+    /// iteration but the first, which is the caller's). Every iterate is feasible by the
+    /// projection. Leaves the answer in `self.ubar`, its states in `states_bar`. Returns (status
+    /// `MaxIterations`, iterations, `‖R‖∞/γ` at the last linearisation point, `J` of the answer).
+    fn rti_iterations(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        half: ([f64; 2], f64),
+        gamma: f64,
+        iterations: u32,
+        mut f_u: f64,
+    ) -> (SolverStatus, u32, f64, Option<f64>) {
+        let n2 = self.u.len();
+        let mut res = f64::NAN;
+        let mut f_last = None;
+        for it in 0..iterations {
+            if it > 0 {
+                f_u = self.obj.cost_grad(
+                    &self.u,
+                    prob,
+                    &mut self.states,
+                    &mut self.sens,
+                    &mut self.grad,
+                );
+                self.work.gradient_passes += 1;
+                if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
+                    return (SolverStatus::NumericalFailure, it, f64::NAN, None);
+                }
+            }
+            let mut ubar = std::mem::take(&mut self.ubar);
+            let mut r = std::mem::take(&mut self.r);
+            self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
+            self.ubar = ubar;
+            self.r = r;
+            res = inf_norm(&self.r) / gamma;
+            self.work.gn_directions += 1;
+            if !self.gn_direction_with(prob, half, gamma, self.rti_newton) {
+                for i in 0..n2 {
+                    self.d[i] = -self.r[i];
+                }
+            }
+            let mut tau = 1.0;
+            let mut t = std::mem::take(&mut self.u_new);
+            let f_t = loop {
+                for i in 0..n2 {
+                    t[i] = self.u[i] + tau * self.d[i];
+                }
+                self.project(&mut t, prob, half);
+                let f_t = self.obj.cost(&t, prob, &mut self.states_bar);
+                self.work.cost_passes += 1;
+                let slope: f64 = (0..n2).map(|i| self.grad[i] * (t[i] - self.u[i])).sum();
+                if tau == 0.0 || (f_t.is_finite() && f_t <= f_u + 1e-4 * slope) {
+                    break f_t;
+                }
+                tau = if tau > 0.125 { 0.5 * tau } else { 0.0 };
+            };
+            if !f_t.is_finite() {
+                self.u_new = t;
+                return (SolverStatus::NumericalFailure, it, f64::NAN, None);
+            }
+            f_last = Some(f_t);
+            self.u_new = std::mem::replace(&mut self.u, t);
+        }
+        self.ubar.copy_from_slice(&self.u);
+        (SolverStatus::MaxIterations, iterations, res, f_last)
     }
 }
 
@@ -824,6 +951,18 @@ impl LnmpcSolver {
     // Indexed loops over 3×3 / 2×3 arrays read like the matrix algebra they implement.
     #[allow(clippy::needless_range_loop)]
     fn gn_direction(&mut self, prob: &OcpProblem<'_>, half: ([f64; 2], f64), gamma: f64) -> bool {
+        self.gn_direction_with(prob, half, gamma, self.newton)
+    }
+
+    /// [`Self::gn_direction`] with (`newton`) or without the second-order term of the dynamics.
+    #[allow(clippy::needless_range_loop)]
+    fn gn_direction_with(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        half: ([f64; 2], f64),
+        gamma: f64,
+        newton: bool,
+    ) -> bool {
         let n = self.obj.n;
         let o = self.obj;
         let p = &prob.params;
@@ -848,13 +987,14 @@ impl LnmpcSolver {
                 // (none at a vertex of line ∩ box).
                 let (a, b) = half;
                 let aa = a[0] * a[0] + a[1] * a[1];
-                let (cu, cr) = bx.clip(
+                let v0 = [
                     self.u[0] - gamma * self.grad[0],
                     self.u[1] - gamma * self.grad[1],
-                );
+                ];
+                let (cu, cr) = bx.clip(v0[0], v0[1]);
                 if aa > 0.0 && a[0] * cu + a[1] * cr > b {
                     fb = FreeBasis::default();
-                    if fu && fr {
+                    if !clamped_to_a_vertex(v0, a, b, bx) {
                         let na = aa.sqrt();
                         fb.z[0] = [-a[1] / na, a[0] / na];
                         fb.m = 1;
@@ -863,194 +1003,12 @@ impl LnmpcSolver {
             }
             self.gn_basis[k] = fb;
         }
-        // 2. Backward Riccati recursion on the reduced inputs w_k, on the state augmented by the
-        //    previous input, z_k = [χ_k, v_{k−1}] (NZ = 5), so that the input-rate term of the smooth
-        //    formulation, ‖v_k − v_{k−1}‖²_W/δ, is a stage cost of (z_k, v_k): z_{k+1} = [F(χ_k, v_k), v_k],
-        //    δz_0 = 0 (χ̂ and the applied input are data). With W = 0 the added rows and columns stay
-        //    zero and the recursion is the plain one on χ.
+        // 2. Backward Riccati recursion (`riccati_backward`): with the structured second-order
+        //    term of the dynamics (Newton) unless that makes a stage's reduced Hessian indefinite,
+        //    then the plain Gauss–Newton model.
         const NZ: usize = 5;
-        let xn = self.states[n];
-        let mut pm = [[0.0; NZ]; NZ];
-        let mut pv = [0.0; NZ];
-        for i in 0..3 {
-            pm[i][i] = 2.0 * o.p[i];
-            pv[i] = 2.0 * o.p[i] * xn[i];
-        }
-        let inc_on = o.inc != [0.0; 2];
-        for k in (0..n).rev() {
-            let s = &self.sens[k];
-            let mut a = [[0.0; NZ]; NZ];
-            let mut bm = [[0.0; 2]; NZ];
-            for i in 0..3 {
-                for j in 0..3 {
-                    a[i][j] = s[5 * i + j];
-                }
-                bm[i] = [s[5 * i + 3], s[5 * i + 4]];
-            }
-            bm[3][0] = 1.0;
-            bm[4][1] = 1.0;
-            let x = self.states[k];
-            let v = [self.u[2 * k], self.u[2 * k + 1]];
-            let vr = o.vref(prob.psid_dot[k], p);
-            // Stage Hessian (Gauss–Newton) and gradient.
-            let mut hxx = [[0.0; NZ]; NZ];
-            let mut hvv = [[0.0; 2]; 2];
-            let mut hvx = [[0.0; NZ]; 2];
-            let mut q = [0.0; NZ];
-            let mut r = [0.0; 2];
-            for i in 0..3 {
-                hxx[i][i] = 2.0 * o.dt * o.q[i];
-                q[i] = 2.0 * o.dt * o.q[i] * x[i];
-            }
-            for i in 0..2 {
-                hvv[i][i] = 2.0 * o.dt * o.r[i];
-                r[i] = 2.0 * o.dt * o.r[i] * (v[i] - vr[i]);
-            }
-            if inc_on {
-                // Input rate v − p with p = v_{k−1} (rows 3–4 of z), where that input exists.
-                let before = if k >= 1 {
-                    Some([self.u[2 * k - 2], self.u[2 * k - 1]])
-                } else {
-                    prob.prev_inputs.first().copied()
-                };
-                if let Some(pr) = before {
-                    for i in 0..2 {
-                        let c = 2.0 * o.inc[i] / o.dt;
-                        let d = c * (v[i] - pr[i]);
-                        hvv[i][i] += c;
-                        hxx[3 + i][3 + i] += c;
-                        hvx[i][3 + i] -= c;
-                        r[i] += d;
-                        q[3 + i] -= d;
-                    }
-                }
-            }
-            if k >= 1 && o.clf == ClfMode::All {
-                let (g, dg) = clf_g(&x, v, p);
-                if g > 0.0 {
-                    let c = 2.0 * o.dt * o.rho;
-                    for i in 0..3 {
-                        q[i] += c * g * dg[i];
-                        for j in 0..3 {
-                            hxx[i][j] += c * dg[i] * dg[j];
-                        }
-                    }
-                    for i in 0..2 {
-                        r[i] += c * g * dg[3 + i];
-                        for j in 0..2 {
-                            hvv[i][j] += c * dg[3 + i] * dg[3 + j];
-                        }
-                        for j in 0..3 {
-                            hvx[i][j] += c * dg[3 + i] * dg[j];
-                        }
-                    }
-                }
-            }
-            // Fixed part of the step c = ū_k − u_k and its effect e = B c on the next state.
-            let cst = [self.ubar[2 * k] - v[0], self.ubar[2 * k + 1] - v[1]];
-            let mut pe = pv;
-            for i in 0..NZ {
-                for j in 0..NZ {
-                    pe[i] += pm[i][j] * (bm[j][0] * cst[0] + bm[j][1] * cst[1]);
-                }
-            }
-            // P A (NZ×NZ), P B (NZ×2).
-            let mut pa = [[0.0; NZ]; NZ];
-            let mut pb = [[0.0; 2]; NZ];
-            for i in 0..NZ {
-                for j in 0..NZ {
-                    pa[i][j] = (0..NZ).map(|l| pm[i][l] * a[l][j]).sum();
-                }
-                for j in 0..2 {
-                    pb[i][j] = (0..NZ).map(|l| pm[i][l] * bm[l][j]).sum();
-                }
-            }
-            let mut qxx = hxx;
-            let mut qx = q;
-            for i in 0..NZ {
-                for j in 0..NZ {
-                    qxx[i][j] += (0..NZ).map(|l| a[l][i] * pa[l][j]).sum::<f64>();
-                }
-                qx[i] += hvx[0][i] * cst[0]
-                    + hvx[1][i] * cst[1]
-                    + (0..NZ).map(|l| a[l][i] * pe[l]).sum::<f64>();
-            }
-            let mut gvx = hvx;
-            let mut gvv = hvv;
-            let mut gv = r;
-            for i in 0..2 {
-                for j in 0..NZ {
-                    gvx[i][j] += (0..NZ).map(|l| bm[l][i] * pa[l][j]).sum::<f64>();
-                }
-                for j in 0..2 {
-                    gvv[i][j] += (0..NZ).map(|l| bm[l][i] * pb[l][j]).sum::<f64>();
-                }
-                gv[i] += hvv[i][0] * cst[0]
-                    + hvv[i][1] * cst[1]
-                    + (0..NZ).map(|l| bm[l][i] * pe[l]).sum::<f64>();
-            }
-            // Reduce onto the free basis: Qwx = Zᵀ Gvx, Qww = Zᵀ Gvv Z, qw = Zᵀ gv.
-            let fb = self.gn_basis[k];
-            let mut qwx = [[0.0; NZ]; 2];
-            let mut qww = [[0.0; 2]; 2];
-            let mut qw = [0.0; 2];
-            for c in 0..fb.m {
-                let z = fb.z[c];
-                for j in 0..NZ {
-                    qwx[c][j] = z[0] * gvx[0][j] + z[1] * gvx[1][j];
-                }
-                qw[c] = z[0] * gv[0] + z[1] * gv[1];
-                for c2 in 0..fb.m {
-                    let z2 = fb.z[c2];
-                    qww[c][c2] = z[0] * (gvv[0][0] * z2[0] + gvv[0][1] * z2[1])
-                        + z[1] * (gvv[1][0] * z2[0] + gvv[1][1] * z2[1]);
-                }
-            }
-            // K = −Qww⁻¹ Qwx, k = −Qww⁻¹ qw (m ≤ 2: explicit inverse; Qww ≥ 2δR ≻ 0).
-            let mut inv = [[0.0; 2]; 2];
-            match fb.m {
-                1 => {
-                    if qww[0][0].is_nan() || qww[0][0] <= 0.0 {
-                        return false;
-                    }
-                    inv[0][0] = 1.0 / qww[0][0];
-                }
-                2 => {
-                    let det = qww[0][0] * qww[1][1] - qww[0][1] * qww[1][0];
-                    if !(det > 0.0 && qww[0][0] > 0.0) {
-                        return false;
-                    }
-                    inv = [
-                        [qww[1][1] / det, -qww[0][1] / det],
-                        [-qww[1][0] / det, qww[0][0] / det],
-                    ];
-                }
-                _ => {}
-            }
-            let mut kg = [[0.0; NZ]; 2];
-            let mut kf = [0.0; 2];
-            for c in 0..fb.m {
-                for j in 0..NZ {
-                    kg[c][j] = -(inv[c][0] * qwx[0][j] + inv[c][1] * qwx[1][j]);
-                }
-                kf[c] = -(inv[c][0] * qw[0] + inv[c][1] * qw[1]);
-            }
-            self.gn_gain[k] = kg;
-            self.gn_ff[k] = kf;
-            // P_k = Qxx + Qwxᵀ K, p_k = qx + Qwxᵀ k (symmetrised against rounding).
-            for i in 0..NZ {
-                for j in 0..NZ {
-                    pm[i][j] = qxx[i][j] + qwx[0][i] * kg[0][j] + qwx[1][i] * kg[1][j];
-                }
-                pv[i] = qx[i] + qwx[0][i] * kf[0] + qwx[1][i] * kf[1];
-            }
-            for i in 0..NZ {
-                for j in 0..i {
-                    let m = 0.5 * (pm[i][j] + pm[j][i]);
-                    pm[i][j] = m;
-                    pm[j][i] = m;
-                }
-            }
+        if !(newton && self.riccati_backward(prob, true)) && !self.riccati_backward(prob, false) {
+            return false;
         }
         // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
         let mut dz = [0.0; NZ];
@@ -1086,6 +1044,333 @@ impl LnmpcSolver {
         }
         true
     }
+
+    /// Backward Riccati recursion of the direction subproblem (`gn_direction`) on the reduced inputs
+    /// `w_k`, on the state augmented by the previous input, `z_k = [χ_k, v_{k−1}]`, so that the
+    /// input-rate term of the smooth formulation, `‖v_k − v_{k−1}‖²_W/δ`, is a stage cost of
+    /// `(z_k, v_k)`: `z_{k+1} = [F(χ_k, v_k), v_k]`, `δz_0 = 0` (χ̂ and the applied input are data).
+    /// The structure of `z`'s dynamics (the next state does not depend on `v_{k−1}`, the new
+    /// `v_{k−1}` is `v_k`) is used block by block: `P = [[Pχχ, Pχp], [Pχpᵀ, Ppp]]`.
+    ///
+    /// With `newton` the stage Hessian also has the second-order term of the dynamics,
+    /// `Σ_i λ_{k+1,i} ∇²F_{k,i}` (λ the adjoint of the rollout at `u`), from the Taylor expansion of
+    /// the RK4 map to second order in δ, `F = χ + δ f + δ²/2 f_χ f + O(δ³)` (`stage_lagrangian_hessian`):
+    /// the Gauss–Newton model drops exactly this term, which is what makes it converge only linearly
+    /// far from the path (large λ, bilinear `r·x_e`, `r·y_e`). Fills `gn_gain`, `gn_ff`; false if a
+    /// stage's reduced Hessian is not positive definite or a value is not finite.
+    #[allow(clippy::needless_range_loop)] // indexed loops read like the matrix algebra
+    fn riccati_backward(&mut self, prob: &OcpProblem<'_>, newton: bool) -> bool {
+        let n = self.obj.n;
+        let o = self.obj;
+        let p = &prob.params;
+        let h = o.dt;
+        let inc_on = o.inc != [0.0; 2];
+        let xn = self.states[n];
+        let mut pxx = [[0.0; 3]; 3];
+        let mut pxp = [[0.0; 2]; 3];
+        let mut ppp = [[0.0; 2]; 2];
+        let mut px = [0.0; 3];
+        let mut pp = [0.0; 2];
+        for i in 0..3 {
+            pxx[i][i] = 2.0 * o.p[i];
+            px[i] = 2.0 * o.p[i] * xn[i];
+        }
+        // Adjoint λ_{k+1} of the rollout at u (as in `Objective::cost_grad`).
+        let mut lam = px;
+        for k in (0..n).rev() {
+            let s = &self.sens[k];
+            let a = [
+                [s[0], s[1], s[2]],
+                [s[5], s[6], s[7]],
+                [s[10], s[11], s[12]],
+            ];
+            let b = [[s[3], s[4]], [s[8], s[9]], [s[13], s[14]]];
+            let x = self.states[k];
+            let v = [self.u[2 * k], self.u[2 * k + 1]];
+            let vr = o.vref(prob.psid_dot[k], p);
+            // Stage model: ½[δχ; δp; δv]ᵀ H [·] + [qχ; qp; r]ᵀ[·] with Hpp = diag(c), Hvp = −diag(c).
+            let mut hxx = [[0.0; 3]; 3];
+            let mut hvx = [[0.0; 3]; 2];
+            let mut hvv = [[0.0; 2]; 2];
+            let mut qx = [0.0; 3];
+            let mut rv = [0.0; 2];
+            let mut c = [0.0; 2];
+            let mut qp = [0.0; 2];
+            for i in 0..3 {
+                hxx[i][i] = 2.0 * h * o.q[i];
+                qx[i] = 2.0 * h * o.q[i] * x[i];
+            }
+            for i in 0..2 {
+                hvv[i][i] = 2.0 * h * o.r[i];
+                rv[i] = 2.0 * h * o.r[i] * (v[i] - vr[i]);
+            }
+            if inc_on {
+                // Input rate v − p with p = v_{k−1}, where that input exists.
+                let before = if k >= 1 {
+                    Some([self.u[2 * k - 2], self.u[2 * k - 1]])
+                } else {
+                    prob.prev_inputs.first().copied()
+                };
+                if let Some(pr) = before {
+                    for i in 0..2 {
+                        c[i] = 2.0 * o.inc[i] / h;
+                        let d = c[i] * (v[i] - pr[i]);
+                        hvv[i][i] += c[i];
+                        rv[i] += d;
+                        qp[i] = -d;
+                    }
+                }
+            }
+            if k >= 1 && o.clf == ClfMode::All {
+                let (g, dg) = clf_g(&x, v, p);
+                if g > 0.0 {
+                    let cc = 2.0 * h * o.rho;
+                    for i in 0..3 {
+                        qx[i] += cc * g * dg[i];
+                        for j in 0..3 {
+                            hxx[i][j] += cc * dg[i] * dg[j];
+                        }
+                    }
+                    for i in 0..2 {
+                        rv[i] += cc * g * dg[3 + i];
+                        for j in 0..2 {
+                            hvv[i][j] += cc * dg[3 + i] * dg[3 + j];
+                        }
+                        for j in 0..3 {
+                            hvx[i][j] += cc * dg[3 + i] * dg[j];
+                        }
+                    }
+                }
+            }
+            // λ_k = ∇_χ ℓ_k + A_kᵀ λ_{k+1} (before λ is replaced below).
+            let mut lam_k = qx;
+            for i in 0..3 {
+                for j in 0..3 {
+                    lam_k[i] += a[j][i] * lam[j];
+                }
+            }
+            if newton {
+                let t = stage_lagrangian_hessian(&x, v, prob.psid_dot[k], h, p, &lam);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        hxx[i][j] += t[i][j];
+                    }
+                }
+                for i in 0..2 {
+                    for j in 0..3 {
+                        hvx[i][j] += t[3 + i][j];
+                    }
+                    for j in 0..2 {
+                        hvv[i][j] += t[3 + i][3 + j];
+                    }
+                }
+            }
+            lam = lam_k;
+            // Q-function blocks: PA = Pχχ A, M = Pχχ B + Pχp.
+            let mut pa = [[0.0; 3]; 3];
+            let mut m = [[0.0; 2]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    pa[i][j] = pxx[i][0] * a[0][j] + pxx[i][1] * a[1][j] + pxx[i][2] * a[2][j];
+                }
+                for j in 0..2 {
+                    m[i][j] =
+                        pxx[i][0] * b[0][j] + pxx[i][1] * b[1][j] + pxx[i][2] * b[2][j] + pxp[i][j];
+                }
+            }
+            let mut qxx = hxx;
+            let mut gx = qx;
+            for i in 0..3 {
+                for j in 0..3 {
+                    qxx[i][j] += a[0][i] * pa[0][j] + a[1][i] * pa[1][j] + a[2][i] * pa[2][j];
+                }
+                gx[i] += a[0][i] * px[0] + a[1][i] * px[1] + a[2][i] * px[2];
+            }
+            let mut qvx = hvx;
+            let mut qvv = hvv;
+            let mut gv = rv;
+            for i in 0..2 {
+                for j in 0..3 {
+                    qvx[i][j] += m[0][i] * a[0][j] + m[1][i] * a[1][j] + m[2][i] * a[2][j];
+                }
+                for j in 0..2 {
+                    qvv[i][j] += b[0][i] * m[0][j]
+                        + b[1][i] * m[1][j]
+                        + b[2][i] * m[2][j]
+                        + pxp[0][i] * b[0][j]
+                        + pxp[1][i] * b[1][j]
+                        + pxp[2][i] * b[2][j]
+                        + ppp[i][j];
+                }
+                gv[i] += b[0][i] * px[0] + b[1][i] * px[1] + b[2][i] * px[2] + pp[i];
+            }
+            // The fixed part δv = cst + Z w: its effect on the z-linear and v-linear terms.
+            let cst = [self.ubar[2 * k] - v[0], self.ubar[2 * k + 1] - v[1]];
+            let mut gp = qp;
+            for i in 0..2 {
+                gp[i] -= c[i] * cst[i];
+                gv[i] += qvv[i][0] * cst[0] + qvv[i][1] * cst[1];
+            }
+            for j in 0..3 {
+                gx[j] += qvx[0][j] * cst[0] + qvx[1][j] * cst[1];
+            }
+            // Reduce onto the free basis: Qwz = Zᵀ[Qvχ, Qvp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv.
+            let fb = self.gn_basis[k];
+            let mut qwz = [[0.0; 5]; 2];
+            let mut qww = [[0.0; 2]; 2];
+            let mut qw = [0.0; 2];
+            for cc in 0..fb.m {
+                let z = fb.z[cc];
+                for j in 0..3 {
+                    qwz[cc][j] = z[0] * qvx[0][j] + z[1] * qvx[1][j];
+                }
+                qwz[cc][3] = -z[0] * c[0];
+                qwz[cc][4] = -z[1] * c[1];
+                qw[cc] = z[0] * gv[0] + z[1] * gv[1];
+                for c2 in 0..fb.m {
+                    let z2 = fb.z[c2];
+                    qww[cc][c2] = z[0] * (qvv[0][0] * z2[0] + qvv[0][1] * z2[1])
+                        + z[1] * (qvv[1][0] * z2[0] + qvv[1][1] * z2[1]);
+                }
+            }
+            // K = −Qww⁻¹ Qwz, k = −Qww⁻¹ qw (m ≤ 2: explicit inverse).
+            let mut inv = [[0.0; 2]; 2];
+            match fb.m {
+                1 => {
+                    if !(qww[0][0] > 0.0 && qww[0][0].is_finite()) {
+                        return false;
+                    }
+                    inv[0][0] = 1.0 / qww[0][0];
+                }
+                2 => {
+                    let det = qww[0][0] * qww[1][1] - qww[0][1] * qww[1][0];
+                    if !(det > 0.0 && qww[0][0] > 0.0 && det.is_finite()) {
+                        return false;
+                    }
+                    inv = [
+                        [qww[1][1] / det, -qww[0][1] / det],
+                        [-qww[1][0] / det, qww[0][0] / det],
+                    ];
+                }
+                _ => {}
+            }
+            let mut kg = [[0.0; 5]; 2];
+            let mut kf = [0.0; 2];
+            for cc in 0..fb.m {
+                for j in 0..5 {
+                    kg[cc][j] = -(inv[cc][0] * qwz[0][j] + inv[cc][1] * qwz[1][j]);
+                }
+                kf[cc] = -(inv[cc][0] * qw[0] + inv[cc][1] * qw[1]);
+            }
+            self.gn_gain[k] = kg;
+            self.gn_ff[k] = kf;
+            // P_k = Qzz + Qwzᵀ K (Qχp = 0, Qpp = diag(c)), p_k = g_z + Qwzᵀ k (symmetrised).
+            for i in 0..3 {
+                for j in 0..3 {
+                    pxx[i][j] = qxx[i][j] + qwz[0][i] * kg[0][j] + qwz[1][i] * kg[1][j];
+                }
+                for j in 0..2 {
+                    pxp[i][j] = qwz[0][i] * kg[0][3 + j] + qwz[1][i] * kg[1][3 + j];
+                }
+                px[i] = gx[i] + qwz[0][i] * kf[0] + qwz[1][i] * kf[1];
+            }
+            for i in 0..2 {
+                for j in 0..2 {
+                    ppp[i][j] = qwz[0][3 + i] * kg[0][3 + j] + qwz[1][3 + i] * kg[1][3 + j];
+                }
+                ppp[i][i] += c[i];
+                pp[i] = gp[i] + qwz[0][3 + i] * kf[0] + qwz[1][3 + i] * kf[1];
+            }
+            for i in 0..3 {
+                for j in 0..i {
+                    let s = 0.5 * (pxx[i][j] + pxx[j][i]);
+                    pxx[i][j] = s;
+                    pxx[j][i] = s;
+                }
+            }
+            let s = 0.5 * (ppp[0][1] + ppp[1][0]);
+            ppp[0][1] = s;
+            ppp[1][0] = s;
+        }
+        px.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Whether [`project_stage0`] of `v` onto `box ∩ {a·w ≤ b}`, when it lies on the line `a·w = b`,
+/// is a vertex of line ∩ box: the same clamp of the line parameter as there, decided on the
+/// parameter rather than on the projected coordinates (which rounding can leave a hair inside the
+/// box at a vertex, and a vertex counted as a free line direction makes every Gauss–Newton step
+/// leave the box and be cut back).
+fn clamped_to_a_vertex(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> bool {
+    let aa = a[0] * a[0] + a[1] * a[1];
+    let p0 = [a[0] * b / aa, a[1] * b / aa];
+    let d = [-a[1], a[0]];
+    let t = (d[0] * (v[0] - p0[0]) + d[1] * (v[1] - p0[1])) / aa;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (i, (mn, mx)) in [(bx.u_min, bx.u_max), (bx.r_min, bx.r_max)]
+        .into_iter()
+        .enumerate()
+    {
+        if d[i] != 0.0 {
+            let t1 = (mn - p0[i]) / d[i];
+            let t2 = (mx - p0[i]) / d[i];
+            lo = lo.max(t1.min(t2));
+            hi = hi.min(t1.max(t2));
+        }
+    }
+    t <= lo || t >= hi
+}
+
+/// The second-order term of the dynamics in the Hessian of the Lagrangian of one stage,
+/// `T = Σ_i λ_i ∇²F_i(χ, v)` over `z = (x_e, y_e, ψ_e, u, r)` (5×5, symmetric), for the Newton
+/// variant of the direction (`LnmpcSolver::riccati_backward`). `F` is the RK4 map of (36) over `h`
+/// with the input held; its Taylor expansion `F = χ + h f + h²/2 g + O(h³)`, `g = f_χ f` (ψ̇_d
+/// constant over the stage) gives `T = h Σ λ_i ∇²f_i + h²/2 Σ λ_i ∇²g_i + O(h³)`, with
+///
+/// ```text
+/// f₁ = r y + U_d cos ψ − u        g₁ = r f₂ − U_d sin ψ f₃ = −r² x + 2U_d r sin ψ − E_x r² − U_d ψ̇_d sin ψ
+/// f₂ = −r x + U_d sin ψ − E_x r   g₂ = −r f₁ + U_d cos ψ f₃ = −r² y − 2U_d r cos ψ + r u + U_d ψ̇_d cos ψ
+/// f₃ = ψ̇_d − r                    g₃ = 0
+/// ```
+///
+/// and their non-zero second derivatives written out below (λ₃ drops out: f₃, g₃ are affine). The
+/// `O(h³)` rest is checked against central differences of the exact RK4 sensitivities in the tests.
+#[inline]
+fn stage_lagrangian_hessian(
+    chi: &[f64; 3],
+    v: [f64; 2],
+    psid_dot: f64,
+    h: f64,
+    p: &OcpParams,
+    lam: &[f64; 3],
+) -> [[f64; 5]; 5] {
+    let (x, y) = (chi[0], chi[1]);
+    let (s, c) = chi[2].sin_cos();
+    let (u, r, w) = (v[0], v[1], psid_dot);
+    let (ud, ex) = (p.ud, p.ex);
+    let (l1, l2) = (lam[0], lam[1]);
+    let h2 = 0.5 * h * h;
+    let _ = u;
+    // Indices: 0 x, 1 y, 2 ψ, 3 u, 4 r.
+    let psipsi = h * (-ud * c * l1 - ud * s * l2)
+        + h2 * (l1 * (-2.0 * ud * r * s + ud * w * s) + l2 * (2.0 * ud * r * c - ud * w * c));
+    let yr = h * l1 + h2 * l2 * (-2.0 * r);
+    let xr = -h * l2 + h2 * l1 * (-2.0 * r);
+    let psir = h2 * (l1 * 2.0 * ud * c + l2 * 2.0 * ud * s);
+    let ur = h2 * l2;
+    let rr = h2 * (l1 * (-2.0 * x - 2.0 * ex) + l2 * (-2.0 * y));
+    let mut t = [[0.0; 5]; 5];
+    t[2][2] = psipsi;
+    t[1][4] = yr;
+    t[4][1] = yr;
+    t[0][4] = xr;
+    t[4][0] = xr;
+    t[2][4] = psir;
+    t[4][2] = psir;
+    t[3][4] = ur;
+    t[4][3] = ur;
+    t[4][4] = rr;
+    t
 }
 
 #[inline]
@@ -1102,7 +1387,6 @@ fn inf_norm(a: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use crate::math::Rng;
-    use crate::solver::OcpParams;
     use nalgebra::{DMatrix, DVector};
 
     #[test]
@@ -1147,6 +1431,7 @@ mod tests {
         ];
         for (settings, prev) in &cases {
             let mut solver = LnmpcSolver::new(settings.clone()).unwrap();
+            solver.newton = false; // the Gauss–Newton model is what this test writes out densely
             let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.002 * k as f64).collect();
             let prob = OcpProblem {
                 chi0: [2.0, -1.5, 0.4],
@@ -1249,6 +1534,143 @@ mod tests {
                     dense[i]
                 );
             }
+        }
+    }
+
+    /// `Σ_i λ_i ∇²F_i` of the RK4 map by central differences of the exact RK4 sensitivities
+    /// (`∇(λᵀF) = [A | B]ᵀλ` from `stage_map_sens`): independent of the Taylor formulas.
+    fn lagrangian_hessian_by_differences(
+        z: [f64; 5],
+        w: f64,
+        h: f64,
+        p: &OcpParams,
+        lam: &[f64; 3],
+    ) -> [[f64; 5]; 5] {
+        let grad = |z: [f64; 5]| {
+            let (_, s) = super::super::ocp::stage_map_sens(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, p);
+            let mut g = [0.0; 5];
+            for (j, gj) in g.iter_mut().enumerate() {
+                *gj = (0..3).map(|i| lam[i] * s[5 * i + j]).sum();
+            }
+            g
+        };
+        let mut t = [[0.0; 5]; 5];
+        let e = 1e-5;
+        for j in 0..5 {
+            let (mut zp, mut zm) = (z, z);
+            zp[j] += e;
+            zm[j] -= e;
+            let (gp, gm) = (grad(zp), grad(zm));
+            for i in 0..5 {
+                t[i][j] = (gp[i] - gm[i]) / (2.0 * e);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn second_order_dynamics_term_matches_the_rk4_map_to_third_order() {
+        // The Newton variant's stage term T = Σ λ_i ∇²F_i from the Taylor expansion to O(h²) must
+        // match the exact RK4 map's (central differences of its sensitivities) up to O(h³): the error
+        // shrinks ≈ 8× when h halves, and it is small against T itself (far from the path, where the
+        // Gauss–Newton model misses T, and near it).
+        let p = OcpParams::default();
+        let cases = [
+            ([8.0, -3.0, 1.2, 0.7, 0.15], 0.0167, [30.0, -20.0, 5.0]),
+            ([0.3, -0.2, 0.6, 0.45, -0.05], 0.0167, [2.0, -3.0, 1.0]),
+            ([-5.0, 6.0, -1.4, 0.0, -0.2], 0.0, [-12.0, 40.0, -7.0]),
+        ];
+        for (z, w, lam) in cases {
+            let mut errs = [0.0; 2];
+            for (e, h) in errs.iter_mut().zip([0.1, 0.05]) {
+                let approx = stage_lagrangian_hessian(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, &p, &lam);
+                let exact = lagrangian_hessian_by_differences(z, w, h, &p, &lam);
+                let scale = exact.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+                let err = (0..5)
+                    .flat_map(|i| (0..5).map(move |j| (i, j)))
+                    .map(|(i, j)| (approx[i][j] - exact[i][j]).abs())
+                    .fold(0.0f64, f64::max);
+                assert!(err < 0.02 * scale, "{z:?} h={h}: error {err:e} vs |T| {scale:e}");
+                *e = err;
+            }
+            let order = (errs[0] / errs[1]).log2();
+            assert!(order > 2.5, "{z:?}: error {errs:?}, observed order {order:.2}");
+        }
+    }
+
+    #[test]
+    fn newton_direction_is_closer_to_the_exact_newton_step_than_gauss_newton() {
+        // Unconstrained (tiny γ, clf off) at states away from the path: the exact Newton step
+        // −H⁻¹∇J with H the Hessian of J by central differences of the exact gradient; the
+        // structured Newton direction must be much closer to it than the Gauss–Newton one (which
+        // misses the adjoint-weighted curvature of the dynamics altogether).
+        let n = 20;
+        for (chi0, form) in [
+            ([2.0, -1.5, 0.4], crate::solver::Formulation::Paper),
+            ([4.0, 3.0, -0.8], crate::solver::Formulation::Smooth),
+        ] {
+            let settings = LnmpcSettings {
+                horizon_steps: n,
+                clf: ClfMode::Off,
+                formulation: form,
+                ..LnmpcSettings::default()
+            };
+            let psid: Vec<f64> = (0..n).map(|k| 0.0167 + 0.001 * k as f64).collect();
+            let prev = [[0.45, 0.03]];
+            let prob = OcpProblem {
+                chi0,
+                psid_dot: &psid,
+                params: OcpParams::default(),
+                prev_inputs: &prev,
+            };
+            let mut solver = LnmpcSolver::new(settings).unwrap();
+            let mut rng = Rng::new(5);
+            for k in 0..n {
+                solver.u[2 * k] = rng.uniform_in(0.3, 0.7);
+                solver.u[2 * k + 1] = rng.uniform_in(-0.1, 0.1);
+            }
+            let obj = solver.obj;
+            let g0 = {
+                let mut g = vec![0.0; 2 * n];
+                obj.cost_grad(&solver.u, &prob, &mut solver.states, &mut solver.sens, &mut g);
+                g
+            };
+            let m = 2 * n;
+            let mut hess = DMatrix::<f64>::zeros(m, m);
+            let (mut st, mut se) = (vec![[0.0; 3]; n + 1], vec![[0.0; 15]; n]);
+            let e = 1e-6;
+            for j in 0..m {
+                let (mut up, mut um) = (solver.u.clone(), solver.u.clone());
+                up[j] += e;
+                um[j] -= e;
+                let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
+                obj.cost_grad(&up, &prob, &mut st, &mut se, &mut gp);
+                obj.cost_grad(&um, &prob, &mut st, &mut se, &mut gm);
+                for i in 0..m {
+                    hess[(i, j)] = (gp[i] - gm[i]) / (2.0 * e);
+                }
+            }
+            let hess = 0.5 * (&hess + hess.transpose());
+            let exact = -hess.cholesky().expect("positive definite here").solve(&DVector::from_row_slice(&g0));
+            let mut dir = |newton: bool| {
+                obj.cost_grad(&solver.u, &prob, &mut solver.states, &mut solver.sens, &mut solver.grad);
+                let half = clf_halfplane(&prob.chi0, &prob.params);
+                let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
+                solver.forward_backward(&solver.u, &solver.grad, 1e-8, &mut ubar, &mut r, &prob, half);
+                solver.ubar = ubar;
+                solver.r = r;
+                assert!(solver.gn_direction_with(&prob, half, 1e-8, newton));
+                DVector::from_row_slice(&solver.d)
+            };
+            let (dn, dg) = (dir(true), dir(false));
+            let (en, eg) = ((&dn - &exact).norm(), (&dg - &exact).norm());
+            // Measured: [2, −1.5, 0.4] Newton 5.7, Gauss–Newton 55 against |exact| 58 (the rest is the
+            // O(δ³) term of the stage Hessians, amplified by the conditioning of H).
+            assert!(
+                en < 0.25 * eg && en < 0.15 * exact.norm(),
+                "{chi0:?}: |newton − exact| {en:e}, |gauss-newton − exact| {eg:e}, |exact| {:e}",
+                exact.norm()
+            );
         }
     }
 
