@@ -7,10 +7,13 @@
 //! cargo run --release -p vrp-guidance --example lnmpc_replay
 //! cargo run --release -p vrp-guidance --example lnmpc_replay -- default mode=rti 'mode=rti,rti=2'
 //! cargo run --release -p vrp-guidance --example lnmpc_replay -- --slowest 20 default
+//! cargo run --release -p vrp-guidance --example lnmpc_replay -- --record-paper default
+//! cargo run --release -p vrp-guidance --example lnmpc_replay -- --closed-loop default mode=rti
 //! ```
 //!
 //! The problems are recorded once per preset (`paper-constant-current`, `paper-varying-current`)
-//! from a closed-loop run with the preset's own `[guidance.lnmpc]` (the smooth formulation): at
+//! from a closed-loop run with the preset's own `[guidance.lnmpc]` (the smooth formulation; with
+//! `--record-paper` the paper's formulation, Eq. 39, which `vrpg reproduce` runs beside it): at
 //! every guidance step the initial state χ̂, ψ̇_d along the horizon (as the law computes it from ζ)
 //! and the input applied one step before. The replay with the recording's settings must give back
 //! the applied commands (checked, printed as `replay mismatch`), so the replay sees what the
@@ -18,6 +21,9 @@
 //! `paper`, `mode=rti`, `rti=N`, `tol=X`, `maxit=N`, `budget=US`, `cold`) is then replayed warm, in
 //! order, and compared with a tight reference solve (tol 1e-10) of each problem: `max |Δv₀|` is the
 //! largest difference of the first input.
+//!
+//! `--closed-loop` runs each candidate in closed loop instead (both presets) and prints tracking,
+//! the chatter index and effort. `--trace T` prints the iterations of the step at time T.
 //!
 //! Timings are medians of one run on a shared machine: compare them only with the baseline pass
 //! (one objective + gradient evaluation) printed by the same run.
@@ -49,8 +55,11 @@ struct Recording {
     steps: Vec<Step>,
 }
 
-fn record(preset: &'static str) -> Result<Recording, Box<dyn Error>> {
-    let scn = Scenario::preset(preset)?;
+fn record(preset: &'static str, paper: bool) -> Result<Recording, Box<dyn Error>> {
+    let mut scn = Scenario::preset(preset)?;
+    if paper {
+        scn.guidance.lnmpc.formulation = Formulation::Paper;
+    }
     let settings = scn.guidance.lnmpc.clone();
     let n = settings.horizon_steps;
     let (path, _) = scn.path.build()?;
@@ -342,6 +351,8 @@ fn main() -> Result<(), Box<dyn Error>> {
         trace.push(args.get(i + 1).and_then(|v| v.parse().ok()).unwrap_or(100.0));
         args.drain(i..(i + 2).min(args.len()));
     }
+    let record_paper = args.iter().any(|a| a == "--record-paper");
+    args.retain(|a| a != "--record-paper");
     let closed_loop = args.iter().any(|a| a == "--closed-loop");
     args.retain(|a| a != "--closed-loop");
     if args.is_empty() {
@@ -351,7 +362,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         return closed_loop_table(&args);
     }
     for preset in ["paper-constant-current", "paper-varying-current"] {
-        let rec = record(preset)?;
+        let rec = record(preset, record_paper)?;
         // The replay with the recording's settings must reproduce the applied commands.
         let same = replay(&rec, &rec.settings, false);
         let mismatch = rec

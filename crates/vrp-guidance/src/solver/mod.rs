@@ -31,22 +31,25 @@
 //! Euclidean projection is exact and cheap. That is the setting of PANOC (Stella, Themelis, Sopasakis &
 //! Patrinos 2017, "A simple and efficient algorithm for nonlinear model predictive control", CDC;
 //! Sopasakis, Fresk & Patrinos 2020, OpEn): projected-gradient steps globalised by the
-//! forward–backward envelope, accelerated by L-BFGS directions; in [`SolverMode::Converged`] the
-//! direction is a Gauss–Newton step on the inputs the projection leaves free, by a Riccati recursion
-//! on the RK4 sensitivities (Pas, Themelis & Patrinos 2022, "Gauss–Newton meets PANOC"), which cuts
-//! the ≈ 45 L-BFGS iterations of a closed-loop step to ≈ 6 (`docs/solver.md`). Why this and not the alternatives
-//! (measured facts in `docs/solver.md`):
+//! forward–backward envelope, accelerated by quasi-Newton directions. Here the direction is a
+//! structured Newton step on the inputs the projection leaves free, by one Riccati recursion on the
+//! RK4 sensitivities (Pas, Themelis & Patrinos 2022, "Gauss–Newton meets PANOC", with the
+//! second-order term of the dynamics added to their Gauss–Newton model), and the warm start is the
+//! shifted previous solution corrected to first order for the measured state: a closed-loop step
+//! of the paper's presets takes 2 iterations (≈ 8 passes over the horizon) instead of the ≈ 45 of
+//! L-BFGS alone, and [`SolverMode::Rti`] one step (3 passes; `docs/solver.md`). Why this and not
+//! the alternatives (measured facts in `docs/solver.md`):
 //! - Gauss–Newton SQP converges slowly far from the path (≈ 130 iterations at |x_e|, |y_e| ≈ 10 m):
 //!   the bilinear `r·x_e`, `r·y_e` terms dominate the small input weight, so the GN Hessian is poor.
-//!   Inside PANOC a poor GN direction only costs line-search cuts (after 15 of them in a solve the
-//!   solve continues with L-BFGS), while near the path, where GN needs 2–5 iterations, it is taken
-//!   whole.
+//!   Inside PANOC a poor direction only costs line-search cuts (after 15 of them in a solve the
+//!   solve continues with L-BFGS), and the second-order term of the dynamics, which the GN model
+//!   drops, is what the Newton variant adds: far from the path 6–9 iterations instead of 50–77.
 //! - The CLF binds almost always far from the path, with three active constraints on two variables
 //!   (degenerate multipliers). A projection handles that exactly; an interior-point QP struggles with
 //!   degenerate vertices.
-//! - One iteration is one forward + one adjoint pass (≈ a few µs for N = 50), so a real-time
-//!   iteration mode ([`SolverMode::Rti`]: a fixed, small number of iterations from the shifted warm
-//!   start) is cheap, and the iterate is always feasible: every returned input lies in the box and
+//! - One iteration is a few O(N) passes (≈ 5 µs each for N = 50), so a real-time iteration mode
+//!   ([`SolverMode::Rti`]: a fixed, small number of steps from the warm start) is cheap, and the
+//!   iterate is always feasible: every returned input lies in the box and
 //!   satisfies the stage-0 CLF constraint *by construction*, whatever the iteration count.
 //! - optimization_engine (the maintained PANOC crate) was measured at 0.35 ms median but 1.4 ms p90
 //!   warm (`docs/design/ocp.md`), too close to the 2 ms p99 bar and with a generic, allocation-per-call
@@ -114,7 +117,11 @@ pub enum SolverMode {
     /// Iterate until the fixed-point residual is below [`LnmpcSettings::tolerance`] (or the limits hit).
     #[default]
     Converged,
-    /// [`LnmpcSettings::rti_iterations`] PANOC iterations from the warm start, no convergence test.
+    /// Real-time iteration: [`LnmpcSettings::rti_iterations`] Gauss–Newton steps from the shifted
+    /// and first-order corrected warm start, each projected onto the feasible set, with a cost test
+    /// instead of a line search, and no convergence test (`docs/solver.md`, "Modes"). A fixed amount
+    /// of work per step: one gradient pass, one Riccati recursion and one cost pass per iteration
+    /// when the full step passes its test.
     Rti,
 }
 
@@ -179,15 +186,23 @@ pub struct LnmpcSettings {
     /// Termination tolerance on the fixed-point residual `‖U − Π(U − γ∇J)‖∞ / γ` (the projected
     /// gradient, units of J per unit input), in (0, 1]. Default 1e-6.
     pub tolerance: f64,
-    /// Iteration limit in `converged` mode, in [1, 100000]. Default 500.
+    /// Iteration limit in `converged` mode, in [1, 100000]. Default 500. With the time budget, the
+    /// deterministic bound on a solve's work: at most `2 + 5·max_iterations` gradient passes,
+    /// `max_iterations + 62` cost passes and `max_iterations` Riccati recursions
+    /// (`docs/solver.md`, "Worst case per step"); the closed loops of the paper's presets need at
+    /// most 9 iterations (2 after the transient).
     pub max_iterations: u32,
-    /// Iterations per step in `rti` mode, in [1, 1000]. Default 3.
+    /// Gauss–Newton steps per guidance step in `rti` mode, in [1, 1000]. Default 1 (measured
+    /// against 2 and 3 in `docs/solver.md`: the same tracking and chatter index as `converged`).
     pub rti_iterations: u32,
-    /// Wall-time budget per solve (µs), > 0; past it the solve stops with `TimeOut` and the guidance
-    /// law falls back to the auxiliary law. Default none (omit the key): in simulation a wall-clock
-    /// budget makes the trajectory depend on the machine's load, so a seed would no longer fix the
-    /// result; `max_iterations` is the deterministic budget there (500 iterations ≈ 8 ms). On a
-    /// vehicle set it, e.g. 20000 (20 % of δ = 0.1 s).
+    /// Wall-time budget per solve (µs), > 0. The solve checks it before every pass after the first
+    /// few, and past it stops with `TimeOut` (the guidance law then falls back to the auxiliary law),
+    /// so a solve takes at most the budget plus one iteration's unit of work (a Riccati recursion,
+    /// a gradient pass and a cost pass, ≈ 15 µs on the benchmark machine; `docs/solver.md`, "Worst
+    /// case per step"). Default none (omit the key): in simulation a wall-clock budget makes the
+    /// trajectory depend on the machine's load, so a seed would no longer fix the result;
+    /// `max_iterations` is the deterministic budget there. On a vehicle set it, e.g. 20000 (20 % of
+    /// δ = 0.1 s).
     #[cfg_attr(
         feature = "serde",
         serde(default, skip_serializing_if = "Option::is_none")
@@ -198,9 +213,10 @@ pub struct LnmpcSettings {
     pub warm_start: bool,
     /// L-BFGS memory, in [1, 100]. Default 20.
     pub lbfgs_memory: usize,
-    /// Experimental: a warm start also keeps the quasi-Newton pairs (shifted by one stage) and the
-    /// Lipschitz estimate of the previous solve. Default false: measured on the paper's closed loop it
-    /// made convergence much slower (the carried estimate only ever grows, so the step shrinks).
+    /// Experimental: a warm start also keeps the quasi-Newton pairs (shifted by one stage). Default
+    /// false (measured slower on the paper's closed loop when L-BFGS was the direction). A warm start
+    /// always keeps the previous solve's Lipschitz estimate (with Gauss–Newton directions the step
+    /// size only decides the active set, and this saves two passes per solve; `docs/solver.md`).
     pub lbfgs_warm: bool,
     /// Test hook: inject a solver fault every `fault_every` steps. Default none.
     pub fault: FaultInjection,
@@ -225,7 +241,7 @@ impl Default for LnmpcSettings {
             mode: SolverMode::Converged,
             tolerance: 1e-6,
             max_iterations: 500,
-            rti_iterations: 3,
+            rti_iterations: 1,
             time_budget_us: None,
             warm_start: true,
             lbfgs_memory: 20,

@@ -1,16 +1,22 @@
 //! PANOC (Stella, Themelis, Sopasakis & Patrinos 2017) specialised to the LNMPC OCP.
 //!
 //! With `T(U) = Π(U − γ∇J(U))` the projected-gradient map and `R(U) = U − T(U)` its fixed-point
-//! residual, each iteration
-//! 1. checks the Lipschitz estimate `L` on the descent lemma at `T(U)` (halving `γ = 0.95/L` if needed);
+//! residual, each iteration (`converged` mode)
+//! 1. checks the Lipschitz estimate `L` on the descent lemma at `T(U)` (halving `γ = 0.95/L` if
+//!    needed); its cost pass at `T(U)` also gives the cost and predicted states a solve returns;
 //! 2. stops when `‖R(U)‖∞/γ ≤ tol` (the returned sequence is `T(U)`, always feasible);
-//! 3. takes `U⁺ = U − (1 − τ)R(U) + τ d` with the L-BFGS direction `d = −H R(U)` (pairs
-//!    `s = U⁺ − U`, `y = R(U⁺) − R(U)`) — in `converged` mode the Gauss–Newton direction of
-//!    `LnmpcSolver::gn_direction` instead, until it has been cut back `GN_REJECTS` times —,
-//!    halving τ until the forward–backward envelope
+//! 3. takes `U⁺ = U − (1 − τ)R(U) + τ d`, `d = Π(U + d_N) − U` with the structured Newton
+//!    direction `d_N` of `LnmpcSolver::gn_direction` (L-BFGS, `d = −H R(U)` with pairs
+//!    `s = U⁺ − U`, `y = R(U⁺) − R(U)`, once it has been cut back `GN_REJECTS` times), halving τ
+//!    (down to ⅛, then 0) until the forward–backward envelope
 //!    `φ_γ(U) = J(U) − ∇J(U)ᵀR(U) + ‖R(U)‖²/(2γ)` decreases by `σ‖R(U)‖²`; `τ = 0` is the plain
 //!    projected-gradient step, which always passes, so the method is globally convergent to a
 //!    stationary point.
+//!
+//! A warm start is the previous solution shifted by one stage and corrected to first order for the
+//! measured state (`LnmpcSolver::tangential_predictor`), with the previous step size. `rti` mode
+//! takes a fixed number of projected Gauss–Newton steps from it instead (`rti_iterations`). Every
+//! solve counts its passes ([`SolveWork`]).
 //!
 //! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
 
@@ -25,6 +31,17 @@ use std::time::Instant;
 /// Gauss–Newton directions cut back by the line search this many times in one solve switch the
 /// solve over to L-BFGS (measured best of 1, 2, 5, 15, 40 and never; docs/solver.md).
 const GN_REJECTS: u32 = 15;
+
+/// The line search tries `τ = 1, ½, ¼, ⅛` and then takes the projected-gradient step `τ = 0`
+/// (which always passes): at most 5 gradient passes per iteration. Measured against 1/1024 (the
+/// earlier limit, up to 12) and ¼, ½, 1 on the replay of both presets: the same mean work, the
+/// largest step's 37 gradient passes down to 23; with 1 (no halving) GN was given up for L-BFGS in
+/// a few near-path steps (`docs/solver.md`).
+const TAU_MIN: f64 = 0.125;
+
+/// At most this many halvings of the step size γ by the Lipschitz check in one solve (the check
+/// then accepts γ as it is); with a warm start there is about one per closed-loop run.
+const MAX_HALVINGS: u32 = 60;
 
 /// Where a solve starts.
 #[derive(Debug, Clone, Copy)]
@@ -141,6 +158,9 @@ pub struct LnmpcSolver {
     newton: bool,
     /// The same for the steps of `rti` mode.
     rti_newton: bool,
+    /// Whether `gn_basis`, `gn_gain` and `sens` hold the last solve's final linearisation (for the
+    /// first-order warm start `tangential_predictor`).
+    predictor_ok: bool,
 }
 
 impl LnmpcSolver {
@@ -183,6 +203,7 @@ impl LnmpcSolver {
             work: SolveWork::default(),
             newton: true,
             rti_newton: false,
+            predictor_ok: false,
         })
     }
 
@@ -199,6 +220,7 @@ impl LnmpcSolver {
     /// Forget the previous solution (next [`InitialGuess::Shifted`] is a cold start).
     pub fn reset(&mut self) {
         self.has_solution = false;
+        self.predictor_ok = false;
         self.solves = 0;
         self.lip = 0.0;
         self.mem_len = 0;
@@ -344,6 +366,7 @@ impl LnmpcSolver {
     }
 
     fn lbfgs_direction(&mut self) {
+        self.predictor_ok = false;
         let n2 = self.u.len();
         let m = self.rho_mem.len();
         for i in 0..n2 {
@@ -477,6 +500,59 @@ impl LnmpcSolver {
         self.mem_len = (self.mem_len + 1).min(m);
     }
 
+    /// First-order correction of the shifted warm start (`self.u`) for the measured initial state
+    /// (the "tangential predictor" of real-time iteration schemes): the state the last solve
+    /// predicted for now, `χ₁`, differs from the measured `χ̂` (model error, the current), and the
+    /// last Riccati recursion's feedback `δv_k = Z_k K_k δz_k` of the previous horizon, rolled out
+    /// with its linearised dynamics from `δz₁ = [χ̂ − χ₁, v₋₁ − v₀]`, is the change of the solution
+    /// to first order (for the active set of the last solve). Costs O(N) flops, no pass.
+    fn tangential_predictor(&mut self, prob: &OcpProblem<'_>) {
+        let n = self.obj.n;
+        let pred = self.sol_states[1.min(n)];
+        let mut dz = [0.0; 5];
+        for i in 0..3 {
+            dz[i] = prob.chi0[i] - pred[i];
+        }
+        if let Some(pv) = prob.prev_inputs.first() {
+            dz[3] = pv[0] - self.sol[0][0];
+            dz[4] = pv[1] - self.sol[0][1];
+        }
+        if !dz.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let mut dv = [0.0; 2];
+        for k in 0..n.saturating_sub(1) {
+            let j = k + 1;
+            let fb = self.gn_basis[j];
+            let kg = self.gn_gain[j];
+            dv = [0.0; 2];
+            for c in 0..fb.m {
+                let w: f64 = (0..5).map(|i| kg[c][i] * dz[i]).sum();
+                dv[0] += fb.z[c][0] * w;
+                dv[1] += fb.z[c][1] * w;
+            }
+            self.u[2 * k] += dv[0];
+            self.u[2 * k + 1] += dv[1];
+            let s = &self.sens[j];
+            let mut nz = [0.0; 5];
+            for (i, nzi) in nz.iter_mut().enumerate().take(3) {
+                *nzi = s[5 * i] * dz[0]
+                    + s[5 * i + 1] * dz[1]
+                    + s[5 * i + 2] * dz[2]
+                    + s[5 * i + 3] * dv[0]
+                    + s[5 * i + 4] * dv[1];
+            }
+            nz[3] = dv[0];
+            nz[4] = dv[1];
+            dz = nz;
+        }
+        // The repeated last input moves with the one before it.
+        if n >= 2 {
+            self.u[2 * (n - 1)] += dv[0];
+            self.u[2 * (n - 1) + 1] += dv[1];
+        }
+    }
+
     fn initial_guess(
         &mut self,
         prob: &OcpProblem<'_>,
@@ -489,6 +565,9 @@ impl LnmpcSolver {
                     let v = self.sol[(k + 1).min(n - 1)];
                     self.u[2 * k] = v[0];
                     self.u[2 * k + 1] = v[1];
+                }
+                if self.predictor_ok {
+                    self.tangential_predictor(prob);
                 }
             }
             InitialGuess::Given(g) => {
@@ -557,6 +636,7 @@ impl LnmpcSolver {
                 InitialGuess::Zero,
             ] {
                 self.initial_guess(prob, start)?;
+                self.predictor_ok = false;
                 let (st, it, res, known) = self.panoc(prob, half, t0, false);
                 its += it;
                 let c = match known {
@@ -587,6 +667,7 @@ impl LnmpcSolver {
             (st, its, res, None)
         } else {
             self.initial_guess(prob, guess)?;
+            self.predictor_ok = false;
             self.panoc(prob, half, t0, warm)
         };
         let (status, iterations, residual, known) = outcome;
@@ -711,7 +792,6 @@ impl LnmpcSolver {
         let mut it = 0u32;
         loop {
             // 1. Lipschitz check at ubar: J(ū) ≤ J(u) − ∇Jᵀr + L/2‖r‖².
-            let mut tries = 0;
             let f_bar = loop {
                 let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states_bar);
                 self.work.cost_passes += 1;
@@ -720,7 +800,9 @@ impl LnmpcSolver {
                 if !f_bar.is_finite() {
                     return (SolverStatus::NumericalFailure, it, f64::NAN, None);
                 }
-                if f_bar <= f_u - gr + 0.5 * lip * rr + 1e-12 * f_u.abs() || tries >= 60 {
+                if f_bar <= f_u - gr + 0.5 * lip * rr + 1e-12 * f_u.abs()
+                    || self.work.step_halvings >= MAX_HALVINGS
+                {
                     self.lip = lip;
                     break f_bar;
                 }
@@ -735,7 +817,6 @@ impl LnmpcSolver {
                 self.work.step_halvings += 1;
                 self.mem_len = 0;
                 self.mem_head = 0;
-                tries += 1;
                 let mut ubar = std::mem::take(&mut self.ubar);
                 let mut r = std::mem::take(&mut self.r);
                 self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
@@ -821,10 +902,7 @@ impl LnmpcSolver {
                     let res = inf_norm(&self.r) / gamma;
                     return (SolverStatus::TimeOut, it, res, Some(f_bar));
                 }
-                tau *= 0.5;
-                if tau < 1.0 / 1024.0 {
-                    tau = 0.0;
-                }
+                tau = if tau > TAU_MIN { 0.5 * tau } else { 0.0 };
             };
             if !f_new.is_finite() {
                 return (SolverStatus::NumericalFailure, it, f64::NAN, None);
@@ -897,6 +975,12 @@ impl LnmpcSolver {
             let mut tau = 1.0;
             let mut t = std::mem::take(&mut self.u_new);
             let f_t = loop {
+                if tau == 0.0 {
+                    // The iterate stays: its cost and states are known.
+                    t.copy_from_slice(&self.u);
+                    self.states_bar.copy_from_slice(&self.states);
+                    break f_u;
+                }
                 for i in 0..n2 {
                     t[i] = self.u[i] + tau * self.d[i];
                 }
@@ -904,10 +988,10 @@ impl LnmpcSolver {
                 let f_t = self.obj.cost(&t, prob, &mut self.states_bar);
                 self.work.cost_passes += 1;
                 let slope: f64 = (0..n2).map(|i| self.grad[i] * (t[i] - self.u[i])).sum();
-                if tau == 0.0 || (f_t.is_finite() && f_t <= f_u + 1e-4 * slope) {
+                if f_t.is_finite() && f_t <= f_u + 1e-4 * slope {
                     break f_t;
                 }
-                tau = if tau > 0.125 { 0.5 * tau } else { 0.0 };
+                tau = if tau > TAU_MIN { 0.5 * tau } else { 0.0 };
             };
             if !f_t.is_finite() {
                 self.u_new = t;
@@ -967,6 +1051,7 @@ impl LnmpcSolver {
         let o = self.obj;
         let p = &prob.params;
         let bx = &p.input_box;
+        self.predictor_ok = false;
         // 1. Free subspace of each stage, as the projection in `forward_backward` decided it.
         for k in 0..n {
             let (ub, rb) = (self.ubar[2 * k], self.ubar[2 * k + 1]);
@@ -1042,6 +1127,7 @@ impl LnmpcSolver {
             nz[4] = dv[1];
             dz = nz;
         }
+        self.predictor_ok = true;
         true
     }
 
