@@ -159,7 +159,13 @@ fn baseline_pass_us(rec: &Recording, settings: &LnmpcSettings, k: usize) -> (f64
     let mut t = Vec::with_capacity(2000);
     for _ in 0..2000 {
         let t0 = Instant::now();
-        std::hint::black_box(obj.cost_grad(std::hint::black_box(&u), &prob, &mut x, &mut se, &mut g));
+        std::hint::black_box(obj.cost_grad(
+            std::hint::black_box(&u),
+            &prob,
+            &mut x,
+            &mut se,
+            &mut g,
+        ));
         t.push(t0.elapsed().as_secs_f64() * 1e6);
     }
     let mut tc = Vec::with_capacity(2000);
@@ -217,7 +223,9 @@ fn replay(rec: &Recording, settings: &LnmpcSettings, cold: bool) -> Replay {
             InitialGuess::Shifted
         };
         let t0 = Instant::now();
-        let out = solver.solve(&prob, guess).expect("recorded problems are valid");
+        let out = solver
+            .solve(&prob, guess)
+            .expect("recorded problems are valid");
         r.times.push(t0.elapsed().as_secs_f64() * 1e6);
         r.first.push(out.first_input);
         r.outcomes.push(out);
@@ -247,7 +255,10 @@ fn trace_step(rec: &Recording, t: f64) {
         .collect();
     let st = &rec.steps[k];
     let prev: Vec<[f64; 2]> = st.prev.into_iter().collect();
-    println!("  trace of the step at t = {:.1} s, χ̂ = {:?}:", st.t, st.chi0);
+    println!(
+        "  trace of the step at t = {:.1} s, χ̂ = {:?}:",
+        st.t, st.chi0
+    );
     for it in 1..=12u32 {
         let mut s = LnmpcSolver::new(LnmpcSettings {
             max_iterations: it,
@@ -348,7 +359,11 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     let mut trace: Vec<f64> = Vec::new();
     while let Some(i) = args.iter().position(|a| a == "--trace") {
-        trace.push(args.get(i + 1).and_then(|v| v.parse().ok()).unwrap_or(100.0));
+        trace.push(
+            args.get(i + 1)
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(100.0),
+        );
         args.drain(i..(i + 2).min(args.len()));
     }
     let record_paper = args.iter().any(|a| a == "--record-paper");
@@ -386,8 +401,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             rec.preset,
             rec.steps.len(), fit[0], fit[1], fit[2]
         );
-        println!("| candidate | median µs | p90 | p99 | max | mean | median passes (grad+cost+gn) | mean passes | p99 passes | iterations mean/max | statuses c/mi/to/nf | GN cut-backs | L-BFGS steps | γ halvings | max \\|Δv₀\\| | time in steps > 300 µs |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| candidate | median µs | p90 | p99 | max | mean | median passes (grad+cost+gn) | mean passes | p99 passes | max passes | iterations mean/max | statuses c/mi/to/nf | GN cut-backs | L-BFGS steps | γ halvings | max \\|Δv₀\\| | time in steps > 300 µs |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for &tt in &trace {
             trace_step(&rec, tt);
         }
@@ -406,7 +421,9 @@ fn main() -> Result<(), Box<dyn Error>> {
             let passes: Vec<f64> = r
                 .outcomes
                 .iter()
-                .map(|o| (o.work.gradient_passes + o.work.cost_passes + o.work.gn_directions) as f64)
+                .map(|o| {
+                    (o.work.gradient_passes + o.work.cost_passes + o.work.gn_directions) as f64
+                })
                 .collect();
             let mut stat = [0usize; 4];
             for o in &r.outcomes {
@@ -427,7 +444,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             let max_it = r.outcomes.iter().map(|o| o.iterations).max().unwrap_or(0);
             let med = quantile(&r.times, 0.5);
             println!(
-                "| {spec} | {med:.1} ({:.1} passes) | {:.1} | {:.1} | {:.0} | {:.1} | {:.0} | {:.2} | {:.0} | {mean_it:.2} / {max_it} | {}/{}/{}/{} | {} | {} | {} | {dv:.1e} | {:.1} % ({n_slow} steps) |",
+                "| {spec} | {med:.1} ({:.1} passes) | {:.1} | {:.1} | {:.0} | {:.1} | {:.0} | {:.2} | {:.0} | {:.0} | {mean_it:.2} / {max_it} | {}/{}/{}/{} | {} | {} | {} | {dv:.1e} | {:.1} % ({n_slow} steps) |",
                 med / base,
                 quantile(&r.times, 0.9),
                 quantile(&r.times, 0.99),
@@ -436,6 +453,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                 quantile(&passes, 0.5),
                 passes.iter().sum::<f64>() / m as f64,
                 quantile(&passes, 0.99),
+                quantile(&passes, 1.0),
                 stat[0],
                 stat[1],
                 stat[2],
@@ -456,7 +474,10 @@ fn main() -> Result<(), Box<dyn Error>> {
                 if std::env::var("LNMPC_REPLAY_T").is_ok() {
                     for (o, st) in r.outcomes.iter().zip(&rec.steps) {
                         if st.t > 36.5 && st.t < 37.6 {
-                            println!("    t {:.1} residual {:.3e} cost {:.6} v0 {:?}", st.t, o.residual, o.cost, o.first_input);
+                            println!(
+                                "    t {:.1} residual {:.3e} cost {:.6} v0 {:?}",
+                                st.t, o.residual, o.cost, o.first_input
+                            );
                         }
                     }
                 }

@@ -23,8 +23,8 @@
 use super::ocp::{
     clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpParams, OcpProblem,
 };
-use crate::guidance::InputBox;
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
+use crate::guidance::InputBox;
 use crate::ConfigError;
 use std::time::Instant;
 
@@ -526,10 +526,10 @@ impl LnmpcSolver {
             let fb = self.gn_basis[j];
             let kg = self.gn_gain[j];
             dv = [0.0; 2];
-            for c in 0..fb.m {
-                let w: f64 = (0..5).map(|i| kg[c][i] * dz[i]).sum();
-                dv[0] += fb.z[c][0] * w;
-                dv[1] += fb.z[c][1] * w;
+            for (z, kc) in fb.z.iter().zip(&kg).take(fb.m) {
+                let w: f64 = kc.iter().zip(&dz).map(|(a, b)| a * b).sum();
+                dv[0] += z[0] * w;
+                dv[1] += z[1] * w;
             }
             self.u[2 * k] += dv[0];
             self.u[2 * k + 1] += dv[1];
@@ -850,12 +850,12 @@ impl LnmpcSolver {
                 // The step to Π(u + d): inputs the Gauss–Newton step would push through a bound
                 // stop on it (still a PANOC direction; fewer cut-backs where the active set changes).
                 let mut t = std::mem::take(&mut self.u_new);
-                for i in 0..n2 {
-                    t[i] = self.u[i] + self.d[i];
+                for ((ti, ui), di) in t.iter_mut().zip(&self.u).zip(&self.d) {
+                    *ti = ui + di;
                 }
                 self.project(&mut t, prob, half);
-                for i in 0..n2 {
-                    self.d[i] = t[i] - self.u[i];
+                for ((di, ti), ui) in self.d.iter_mut().zip(&t).zip(&self.u) {
+                    *di = ti - ui;
                 }
                 self.u_new = t;
             }
@@ -981,8 +981,8 @@ impl LnmpcSolver {
                     self.states_bar.copy_from_slice(&self.states);
                     break f_u;
                 }
-                for i in 0..n2 {
-                    t[i] = self.u[i] + tau * self.d[i];
+                for ((ti, ui), di) in t.iter_mut().zip(&self.u).zip(&self.d) {
+                    *ti = ui + tau * di;
                 }
                 self.project(&mut t, prob, half);
                 let f_t = self.obj.cost(&t, prob, &mut self.states_bar);
@@ -1092,7 +1092,9 @@ impl LnmpcSolver {
         //    term of the dynamics (Newton) unless that makes a stage's reduced Hessian indefinite,
         //    then the plain Gauss–Newton model.
         const NZ: usize = 5;
-        if !(newton && self.riccati_backward(prob, true)) && !self.riccati_backward(prob, false) {
+        // Newton first; the Gauss–Newton model only if that fails (order matters: both fill the gains).
+        let newton_ok = newton && self.riccati_backward(prob, true);
+        if !newton_ok && !self.riccati_backward(prob, false) {
             return false;
         }
         // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
@@ -1633,7 +1635,8 @@ mod tests {
         lam: &[f64; 3],
     ) -> [[f64; 5]; 5] {
         let grad = |z: [f64; 5]| {
-            let (_, s) = super::super::ocp::stage_map_sens(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, p);
+            let (_, s) =
+                super::super::ocp::stage_map_sens(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, p);
             let mut g = [0.0; 5];
             for (j, gj) in g.iter_mut().enumerate() {
                 *gj = (0..3).map(|i| lam[i] * s[5 * i + j]).sum();
@@ -1669,18 +1672,25 @@ mod tests {
         for (z, w, lam) in cases {
             let mut errs = [0.0; 2];
             for (e, h) in errs.iter_mut().zip([0.1, 0.05]) {
-                let approx = stage_lagrangian_hessian(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, &p, &lam);
+                let approx =
+                    stage_lagrangian_hessian(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, &p, &lam);
                 let exact = lagrangian_hessian_by_differences(z, w, h, &p, &lam);
                 let scale = exact.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
                 let err = (0..5)
                     .flat_map(|i| (0..5).map(move |j| (i, j)))
                     .map(|(i, j)| (approx[i][j] - exact[i][j]).abs())
                     .fold(0.0f64, f64::max);
-                assert!(err < 0.02 * scale, "{z:?} h={h}: error {err:e} vs |T| {scale:e}");
+                assert!(
+                    err < 0.02 * scale,
+                    "{z:?} h={h}: error {err:e} vs |T| {scale:e}"
+                );
                 *e = err;
             }
             let order = (errs[0] / errs[1]).log2();
-            assert!(order > 2.5, "{z:?}: error {errs:?}, observed order {order:.2}");
+            assert!(
+                order > 2.5,
+                "{z:?}: error {errs:?}, observed order {order:.2}"
+            );
         }
     }
 
@@ -1718,7 +1728,13 @@ mod tests {
             let obj = solver.obj;
             let g0 = {
                 let mut g = vec![0.0; 2 * n];
-                obj.cost_grad(&solver.u, &prob, &mut solver.states, &mut solver.sens, &mut g);
+                obj.cost_grad(
+                    &solver.u,
+                    &prob,
+                    &mut solver.states,
+                    &mut solver.sens,
+                    &mut g,
+                );
                 g
             };
             let m = 2 * n;
@@ -1737,12 +1753,29 @@ mod tests {
                 }
             }
             let hess = 0.5 * (&hess + hess.transpose());
-            let exact = -hess.cholesky().expect("positive definite here").solve(&DVector::from_row_slice(&g0));
+            let exact = -hess
+                .cholesky()
+                .expect("positive definite here")
+                .solve(&DVector::from_row_slice(&g0));
             let mut dir = |newton: bool| {
-                obj.cost_grad(&solver.u, &prob, &mut solver.states, &mut solver.sens, &mut solver.grad);
+                obj.cost_grad(
+                    &solver.u,
+                    &prob,
+                    &mut solver.states,
+                    &mut solver.sens,
+                    &mut solver.grad,
+                );
                 let half = clf_halfplane(&prob.chi0, &prob.params);
                 let (mut ubar, mut r) = (solver.ubar.clone(), solver.r.clone());
-                solver.forward_backward(&solver.u, &solver.grad, 1e-8, &mut ubar, &mut r, &prob, half);
+                solver.forward_backward(
+                    &solver.u,
+                    &solver.grad,
+                    1e-8,
+                    &mut ubar,
+                    &mut r,
+                    &prob,
+                    half,
+                );
                 solver.ubar = ubar;
                 solver.r = r;
                 assert!(solver.gn_direction_with(&prob, half, 1e-8, newton));
@@ -1757,6 +1790,62 @@ mod tests {
                 "{chi0:?}: |newton − exact| {en:e}, |gauss-newton − exact| {eg:e}, |exact| {:e}",
                 exact.norm()
             );
+        }
+    }
+
+    #[test]
+    fn work_stays_within_the_documented_bound() {
+        // docs/solver.md, "Worst case per step": converged ≤ 2 + 5I gradient passes, ≤ I + 62 cost
+        // passes, ≤ I recursions; rti ≤ I + 1, ≤ 4I, = I. Warm sequences along a random walk of the
+        // state from far from the path to near it, small and default iteration limits, both
+        // formulations.
+        for (mode, limit) in [
+            (SolverMode::Converged, 2u32),
+            (SolverMode::Converged, 500),
+            (SolverMode::Rti, 1),
+            (SolverMode::Rti, 3),
+        ] {
+            for formulation in [
+                crate::solver::Formulation::Paper,
+                crate::solver::Formulation::Smooth,
+            ] {
+                let settings = LnmpcSettings {
+                    mode,
+                    max_iterations: limit,
+                    rti_iterations: limit,
+                    formulation,
+                    ..LnmpcSettings::default()
+                };
+                let n = settings.horizon_steps;
+                let mut solver = LnmpcSolver::new(settings).unwrap();
+                let psid = vec![0.5 / 30.0; n];
+                let mut rng = Rng::new(3);
+                let mut chi = [8.0, -6.0, 1.2];
+                let mut prev = [0.5, 0.0];
+                for step in 0..60 {
+                    let p = [prev];
+                    let prob = OcpProblem {
+                        chi0: chi,
+                        psid_dot: &psid,
+                        params: OcpParams::default(),
+                        prev_inputs: &p,
+                    };
+                    let out = solver.solve(&prob, InitialGuess::Shifted).unwrap();
+                    let w = out.work;
+                    let (g, c, r) = match mode {
+                        SolverMode::Converged => (2 + 5 * limit, limit + 62, limit),
+                        SolverMode::Rti => (limit + 1, 4 * limit, limit),
+                    };
+                    assert!(
+                        w.gradient_passes <= g && w.cost_passes <= c && w.gn_directions <= r,
+                        "{mode:?} limit {limit} step {step}: {w:?}"
+                    );
+                    prev = out.first_input;
+                    for (i, x) in chi.iter_mut().enumerate() {
+                        *x = 0.9 * *x + rng.uniform_in(-0.2, 0.2) * if i == 2 { 0.3 } else { 1.0 };
+                    }
+                }
+            }
         }
     }
 
