@@ -24,7 +24,7 @@ use super::ocp::{
     clf_g, clf_halfplane, project_stage0, stage_map, Objective, OcpParams, OcpProblem,
 };
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
-use crate::guidance::InputBox;
+use crate::auxiliary::InputBox;
 use crate::ConfigError;
 use std::time::Instant;
 
