@@ -89,6 +89,59 @@ pub fn rk4<const N: usize>(
     o
 }
 
+/// The last `K` values of a pure function of one `f64`, keyed by the argument's exact bits.
+///
+/// An RK4 step asks for the same argument more than once whenever two stage values coincide: k₂ and
+/// k₃ are both taken at `t + h/2`, and when the rate is the same number at two stages (ζ̇ on a
+/// circle, to the last bit almost always) `x + h/2·k₁` and `x + h/2·k₂` are the same number too. A
+/// pure function gives the same bits for the same bits, so answering from here changes no result: it
+/// only skips the repeated trigonometry (the simulation uses it for the current and for ζ̇).
+#[derive(Debug, Clone, Copy)]
+pub struct RecentValues<V, const K: usize> {
+    keys: [u64; K],
+    values: [V; K],
+    len: usize,
+    next: usize,
+}
+
+impl<V: Copy + Default, const K: usize> Default for RecentValues<V, K> {
+    fn default() -> Self {
+        Self {
+            keys: [0; K],
+            values: [V::default(); K],
+            len: 0,
+            next: 0,
+        }
+    }
+}
+
+impl<V: Copy + Default, const K: usize> RecentValues<V, K> {
+    /// `f(x)`, from the last `K` arguments seen if `x` is one of them (bit for bit), else computed
+    /// and remembered in place of the oldest.
+    #[inline]
+    pub fn get(&mut self, x: f64, f: impl FnOnce(f64) -> V) -> V {
+        let bits = x.to_bits();
+        if let Some(i) = self.keys[..self.len].iter().position(|&k| k == bits) {
+            return self.values[i];
+        }
+        let v = f(x);
+        self.insert(x, v);
+        v
+    }
+
+    /// Remember `value` as `f(x)` (e.g. a value the caller already had).
+    #[inline]
+    pub fn insert(&mut self, x: f64, value: V) {
+        if K == 0 {
+            return;
+        }
+        self.keys[self.next] = x.to_bits();
+        self.values[self.next] = value;
+        self.next = (self.next + 1) % K;
+        self.len = (self.len + 1).min(K);
+    }
+}
+
 /// A small, fast, portable pseudo-random generator (xoshiro256**, Blackman & Vigna 2018), seeded
 /// through SplitMix64. Written here rather than pulled in so that a seed gives the same numbers on
 /// every platform and every version of this crate.
@@ -176,6 +229,28 @@ mod tests {
         assert!((w[0] - v[0]).abs() < 1e-15 && (w[1] - v[1]).abs() < 1e-15);
         let n = body_to_ned(PI / 2.0, [1.0, 0.0]);
         assert!(n[0].abs() < 1e-15 && (n[1] - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn recent_values_answer_repeated_arguments_without_calling_again() {
+        let mut calls = 0;
+        let mut memo = RecentValues::<f64, 2>::default();
+        let mut f = |x: f64, memo: &mut RecentValues<f64, 2>| {
+            memo.get(x, |x| {
+                calls += 1;
+                x.sin()
+            })
+        };
+        assert_eq!(f(0.5, &mut memo).to_bits(), 0.5f64.sin().to_bits());
+        assert_eq!(f(0.5, &mut memo).to_bits(), 0.5f64.sin().to_bits());
+        f(0.25, &mut memo);
+        f(0.5, &mut memo);
+        // 0.0 and -0.0 are different arguments (bits), so both are computed.
+        f(0.0, &mut memo);
+        f(-0.0, &mut memo);
+        // Two slots: 0.5 was pushed out by 0.0 and -0.0.
+        f(0.5, &mut memo);
+        assert_eq!(calls, 5);
     }
 
     #[test]

@@ -30,7 +30,7 @@
 use crate::control::{InnerLoop, InnerLoopContext};
 use crate::env::{Current, CurrentSample};
 use crate::guidance::{Guidance, GuidanceCommand, GuidanceReport, InputBox, Reference};
-use crate::math::{rk4, ssa};
+use crate::math::{rk4, ssa, RecentValues};
 use crate::model::{Plant, PlantState, Tau};
 use crate::observer::{ObserverReport, SideslipObserver};
 use crate::path::Path;
@@ -722,7 +722,7 @@ impl Simulation {
             }
             self.last_sample = Some(s);
         }
-        self.integrate(t);
+        self.integrate(t, &current);
         self.step += 1;
         self.summary.plant_steps = self.step;
         self.summary.duration = self.time();
@@ -767,7 +767,8 @@ impl Simulation {
         }
     }
 
-    fn integrate(&mut self, t: f64) {
+    /// One RK4 step of the plant from `t`, where the current is `current_at_t`.
+    fn integrate(&mut self, t: f64, current_at_t: &CurrentSample) {
         let h = self.rates.plant_dt;
         let x0 = [
             self.state.eta[0],
@@ -778,8 +779,12 @@ impl Simulation {
             self.state.nu_r[2],
         ];
         let (plant, current, tau) = (&self.plant, &self.current, self.tau);
+        // The current is a function of time alone within the step: k₁ takes the sample the step
+        // already drew at `t`, k₂ and k₃ share the one at `t + h/2` (same numbers, fewer sin/cos).
+        let mut at = RecentValues::<CurrentSample, 2>::default();
+        at.insert(t, *current_at_t);
         let mut f = |ti: f64, x: &[f64; 6]| -> [f64; 6] {
-            let c = current.sample(ti);
+            let c = at.get(ti, |ti| current.sample(ti));
             plant.derivative(x, tau, &c.ned)
         };
         let x = rk4(&mut f, t, &x0, h);

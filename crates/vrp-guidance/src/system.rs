@@ -83,7 +83,7 @@
 use crate::guidance::{
     Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, InputBox, Reference,
 };
-use crate::math::{rk4, ssa};
+use crate::math::{rk4, ssa, RecentValues};
 use crate::observer::{ObserverContext, ObserverReport, SideslipObserver};
 use crate::path::{Path, MAX_COORDINATE};
 use crate::vrp::{vrp_errors, VrpErrors};
@@ -910,11 +910,13 @@ impl GuidanceSystem {
             let k = (dt / h).floor();
             (k as u64, dt - k * h)
         };
+        // ζ̇ depends on ζ alone during the call: repeated stage values are answered once.
+        let mut rates = RecentValues::<f64, 4>::default();
         for _ in 0..full {
-            self.zeta_rk4(h);
+            self.zeta_rk4(h, &mut rates);
         }
         if rest > 0.0 {
-            self.zeta_rk4(rest);
+            self.zeta_rk4(rest, &mut rates);
         }
     }
 
@@ -929,13 +931,15 @@ impl GuidanceSystem {
         )
     }
 
-    fn zeta_rk4(&mut self, h: f64) {
+    /// One RK4 step of ζ over `h`; `rates` remembers ζ̇ at recent ζ (the same path and speed).
+    fn zeta_rk4(&mut self, h: f64, rates: &mut RecentValues<f64, 4>) {
         let (path, ud) = (self.path.as_ref(), self.reference.ud);
         let (end, decel) = (self.path_end, self.settings.mission.deceleration);
         let mut f = |_t: f64, x: &[f64; 1]| {
-            [path
-                .eval(x[0])
-                .zeta_rate(reference_speed(path, end, ud, decel, x[0]))]
+            [rates.get(x[0], |z| {
+                path.eval(z)
+                    .zeta_rate(reference_speed(path, end, ud, decel, z))
+            })]
         };
         let z = rk4(&mut f, 0.0, &[self.zeta], h)[0];
         self.zeta = match self.path.period() {

@@ -6,8 +6,8 @@
 use crate::error::{Result, StudyError};
 use crate::horizon::HorizonStep;
 use crate::study::{Group, Job, Study};
-use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::Scenario;
@@ -45,14 +45,34 @@ pub struct Simulated {
     pub samples: Vec<Sample>,
     /// The indices over all samples.
     pub metrics: RunMetrics,
-    /// The law's predictions every [`crate::horizon::HORIZON_EVERY`] guidance steps.
+    /// The law's predictions every [`crate::horizon::HORIZON_EVERY`] guidance steps
+    /// ([`simulate_with_horizon`]; empty from [`simulate`]).
     pub horizon: Vec<HorizonStep>,
     /// Wall time of the simulation alone.
     pub wall: Duration,
 }
 
 /// Build and run `scenario` for its `duration`, then compute its indices. `id` names it in errors.
+/// The law's predictions are not recorded (see [`simulate_with_horizon`]).
 pub fn simulate(scenario: &Scenario, metrics: &MetricsSettings, id: &str) -> Result<Simulated> {
+    simulate_recording(scenario, metrics, id, false)
+}
+
+/// [`simulate`], also recording the law's predictions ([`crate::horizon`]; the replays draw them).
+pub fn simulate_with_horizon(
+    scenario: &Scenario,
+    metrics: &MetricsSettings,
+    id: &str,
+) -> Result<Simulated> {
+    simulate_recording(scenario, metrics, id, true)
+}
+
+fn simulate_recording(
+    scenario: &Scenario,
+    metrics: &MetricsSettings,
+    id: &str,
+    with_horizon: bool,
+) -> Result<Simulated> {
     let run_err = |message: String| StudyError::Run {
         id: id.to_string(),
         message,
@@ -60,11 +80,16 @@ pub fn simulate(scenario: &Scenario, metrics: &MetricsSettings, id: &str) -> Res
     let t0 = Instant::now();
     let mut sim = scenario.build().map_err(|e| run_err(e.to_string()))?;
     let mut rec = MemoryRecorder::default();
-    let (_, horizon) =
-        crate::horizon::run_with_horizon(&mut sim, scenario, scenario.duration, &mut rec, |_| {
-            false
-        })
-        .map_err(|e| run_err(e.to_string()))?;
+    let horizon = if with_horizon {
+        crate::horizon::run_with_horizon(&mut sim, scenario, scenario.duration, &mut rec, |_| false)
+            .map_err(|e| run_err(e.to_string()))?
+            .1
+    } else {
+        // The same steps (and the same stop at the end of an open path) without the predictions.
+        sim.run_for(scenario.duration, &mut rec)
+            .map_err(|e| run_err(e.to_string()))?;
+        Vec::new()
+    };
     let wall = t0.elapsed();
     let metrics =
         RunMetrics::compute(&rec.samples, metrics).map_err(|e| run_err(format!("metrics: {e}")))?;
@@ -89,7 +114,12 @@ pub fn cost(scenario: &Scenario) -> f64 {
 
 /// Run one job of `study`, hand its samples to `sink`.
 pub fn run_job(study: &Study, job: &Job, sink: &Sink) -> Result<RunResult> {
-    let r = simulate(&job.scenario, &study.settings.metrics, &job.id)?;
+    // Only the scenario runs keep their predictions (for the replays); the others skip recording them.
+    let r = if job.group == Group::Scenario {
+        simulate_with_horizon(&job.scenario, &study.settings.metrics, &job.id)?
+    } else {
+        simulate(&job.scenario, &study.settings.metrics, &job.id)?
+    };
     let csv_rows = sink(job, &r.samples).map_err(StudyError::Sink)?;
     Ok(RunResult {
         job: job.index,
@@ -106,6 +136,12 @@ pub const WORKER_STACK_BYTES: usize = 16 << 20;
 
 /// Run `items` on `threads` worker threads, the costliest first, and return `f`'s results in the
 /// order of `items` (so results never depend on the thread count or on finishing order).
+///
+/// Scheduling is longest-processing-time first from one shared queue: each thread takes the next
+/// costliest item as soon as it is free, so the cheap items fill the end and no thread idles while
+/// another still has a long run ahead (a split of the list between the threads would leave one
+/// thread with the tail of the long runs). After an error no new item is started; the error of
+/// the first failed item (in `items` order) is returned.
 pub fn par_map<T: Sync, R: Send>(
     items: &[T],
     threads: usize,
@@ -115,23 +151,50 @@ pub fn par_map<T: Sync, R: Send>(
     if threads == 0 {
         crate::bail!("--jobs must be >= 1");
     }
+    let costs: Vec<f64> = items.iter().map(&cost).collect();
     let mut order: Vec<usize> = (0..items.len()).collect();
-    order.sort_by(|&a, &b| cost(&items[b]).total_cmp(&cost(&items[a])).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
     // An explicit stack size, so that RUST_MIN_STACK (which sets std's default) cannot shrink it.
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .stack_size(WORKER_STACK_BYTES)
         .build()
         .map_err(|e| crate::invalid!("cannot start the worker threads: {e}"))?;
-    let mut out: Vec<(usize, R)> = pool.install(|| {
-        order
-            .par_iter()
-            .with_max_len(1)
-            .map(|&i| f(i, &items[i]).map(|r| (i, r)))
-            .collect::<Result<Vec<_>>>()
-    })?;
-    out.sort_by_key(|x| x.0);
-    Ok(out.into_iter().map(|x| x.1).collect())
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let slots: Vec<Mutex<Option<Result<R>>>> = items.iter().map(|_| Mutex::new(None)).collect();
+    pool.scope(|scope| {
+        for _ in 0..threads.min(items.len()) {
+            scope.spawn(|_| {
+                while !failed.load(Ordering::SeqCst) {
+                    let Some(&i) = order.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                        break;
+                    };
+                    let r = f(i, &items[i]);
+                    if r.is_err() {
+                        failed.store(true, Ordering::SeqCst);
+                    }
+                    *slots[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(r);
+                }
+            });
+        }
+    });
+    let mut out = Vec::with_capacity(items.len());
+    let mut first_error = None;
+    for slot in slots {
+        match slot.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            Some(Ok(r)) => out.push(r),
+            Some(Err(e)) => {
+                first_error.get_or_insert(e);
+            }
+            // Not started because an item failed.
+            None => {}
+        }
+    }
+    match first_error {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
 }
 
 /// Run every job of `study` on `threads` threads (the slow jobs first); results in job order.

@@ -262,6 +262,14 @@ pub fn write_study(
     )?;
     progress.finish();
     let sim_wall = start.elapsed();
+    // Wall time of each phase after the simulations (timing.csv rows `study:phase:…`).
+    let mut phases: Vec<(&str, Duration)> = Vec::new();
+    let mut mark = Instant::now();
+    let mut phase = |name: &'static str, phases: &mut Vec<(&str, Duration)>| {
+        let now = Instant::now();
+        phases.push((name, now - mark));
+        mark = now;
+    };
     // The LNMPC's predictions of the scenario runs, beside their time series (for the replays).
     for r in &results {
         if let Some(h) = r.horizon.as_deref().filter(|h| !h.is_empty()) {
@@ -273,12 +281,15 @@ pub fn write_study(
         }
     }
 
+    phase("horizon-csv", &mut phases);
     write_metrics(study, &results, tmp)?;
+    phase("metrics", &mut phases);
     let figs = figures::draw_all(study, &results, &tmp.join("figures"))?;
     write_new_file(
         &tmp.join("figures.json"),
         (serde_json::to_string_pretty(&figs)? + "\n").as_bytes(),
     )?;
+    phase("figures", &mut phases);
     // One replay per scenario, built from the files just written (as `vrpg view DIR` would).
     for current in crate::view::results_currents(tmp)? {
         let source = crate::view::Source::Results(tmp.to_path_buf(), current.clone());
@@ -288,6 +299,7 @@ pub fn write_study(
             crate::view::replay_html(&title, &runs)?.as_bytes(),
         )?;
     }
+    phase("replays", &mut phases);
     let ablation = if ablation {
         let ab_start = Instant::now();
         let (choices, settings) = ablation_grid(study)?;
@@ -320,6 +332,7 @@ pub fn write_study(
     } else {
         None
     };
+    phase("ablation-noise", &mut phases);
     let total_wall = start.elapsed();
     report::write(
         study,
@@ -334,7 +347,8 @@ pub fn write_study(
         ablation.as_ref(),
         tmp,
     )?;
-    write_study_timing(study, jobs, sim_wall, total_wall, ab_wall, tmp)?;
+    phase("report", &mut phases);
+    write_study_timing(study, jobs, sim_wall, total_wall, &phases, ab_wall, tmp)?;
     Ok((results, start.elapsed()))
 }
 
@@ -345,6 +359,7 @@ fn write_study_timing(
     jobs: usize,
     sim_wall: Duration,
     total_wall: Duration,
+    phases: &[(&str, Duration)],
     ablation: Option<(Duration, f64)>,
     dir: &Path,
 ) -> Result<()> {
@@ -355,10 +370,15 @@ fn write_study_timing(
         .with_context(|| format!("cannot write {}", path.display()))?;
     let sim_s = study.simulated_seconds();
     let mut text = String::new();
-    for (id, w) in [
-        (format!("study:simulations:{jobs}-threads"), sim_wall),
-        (format!("study:total:{jobs}-threads"), total_wall),
-    ] {
+    let rows = [(format!("study:simulations:{jobs}-threads"), sim_wall)]
+        .into_iter()
+        .chain(
+            phases
+                .iter()
+                .map(|(name, w)| (format!("study:phase:{name}:{jobs}-threads"), *w)),
+        )
+        .chain([(format!("study:total:{jobs}-threads"), total_wall)]);
+    for (id, w) in rows {
         let w = w.as_secs_f64();
         text += &format!("{id},{sim_s},{w},{},0,,,,\n", w / sim_s);
     }

@@ -16,7 +16,7 @@
 //!    sequence is feasible (in the box, CLF satisfied) by construction of the solver.
 
 use super::{Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, LyapunovGains};
-use crate::math::rk4;
+use crate::math::{rk4, RecentValues};
 use crate::solver::{
     InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolveOutcome, SolverStatus,
 };
@@ -94,7 +94,10 @@ impl LnmpcGuidance {
     pub fn psid_along_horizon(ctx: &GuidanceContext<'_>, dt: f64, out: &mut [f64]) {
         let ud = ctx.reference.ud;
         let path = ctx.path;
-        let mut f = |_t: f64, z: &[f64; 1]| [path.eval(z[0]).zeta_rate(ud)];
+        // The half and the full step start from the same ζ, and on a circle most stage values
+        // coincide bit for bit: each distinct ζ's rate is computed once (same numbers).
+        let mut rates = RecentValues::<f64, 4>::default();
+        let mut f = |_t: f64, z: &[f64; 1]| [rates.get(z[0], |z| path.eval(z).zeta_rate(ud))];
         let mut zeta = [ctx.zeta];
         for w in out.iter_mut() {
             let mid = rk4(&mut f, 0.0, &zeta, 0.5 * dt);
