@@ -263,43 +263,40 @@ pub fn write_study(
     progress.finish();
     let sim_wall = start.elapsed();
     // Wall time of each phase after the simulations (timing.csv rows `study:phase:…`).
-    let mut phases: Vec<(&str, Duration)> = Vec::new();
-    let mut mark = Instant::now();
-    let mut phase = |name: &'static str, phases: &mut Vec<(&str, Duration)>| {
-        let now = Instant::now();
-        phases.push((name, now - mark));
-        mark = now;
-    };
-    // The LNMPC's predictions of the scenario runs, beside their time series (for the replays).
-    for r in &results {
-        if let Some(h) = r.horizon.as_deref().filter(|h| !h.is_empty()) {
-            let p = runs_dir.join(format!("{}.horizon.csv", study.jobs[r.job].id));
-            let f = create_file(&p).with_context(|| format!("cannot create {}", p.display()))?;
-            vrp_study::horizon::write_csv(f, h)
-                .and_then(|mut w| w.flush())
-                .with_context(|| format!("cannot write {}", p.display()))?;
-        }
-    }
-
-    phase("horizon-csv", &mut phases);
+    let mut phases: Vec<(&'static str, Duration)> = Vec::new();
+    let t = Instant::now();
     write_metrics(study, &results, tmp)?;
-    phase("metrics", &mut phases);
-    let figs = figures::draw_all(study, &results, &tmp.join("figures"))?;
-    write_new_file(
-        &tmp.join("figures.json"),
-        (serde_json::to_string_pretty(&figs)? + "\n").as_bytes(),
-    )?;
-    phase("figures", &mut phases);
-    // One replay per scenario, built from the files just written (as `vrpg view DIR` would).
-    for current in crate::view::results_currents(tmp)? {
-        let source = crate::view::Source::Results(tmp.to_path_buf(), current.clone());
-        let (title, runs) = crate::view::load(&source)?;
-        write_new_file(
-            &tmp.join(format!("replay_{current}.html")),
-            crate::view::replay_html(&title, &runs)?.as_bytes(),
-        )?;
-    }
-    phase("replays", &mut phases);
+    phases.push(("metrics", t.elapsed()));
+    // The figures and the replays (with the horizon files they read) need nothing of each other:
+    // they are written side by side (each file is the same whichever finishes first).
+    let t = Instant::now();
+    let (figs, replays) = rayon::join(
+        || -> Result<_> {
+            let t = Instant::now();
+            let figs = figures::draw_all(study, &results, &tmp.join("figures"))?;
+            write_new_file(
+                &tmp.join("figures.json"),
+                (serde_json::to_string_pretty(&figs)? + "\n").as_bytes(),
+            )?;
+            Ok((figs, t.elapsed()))
+        },
+        || -> Result<_> {
+            let t = Instant::now();
+            write_horizons(study, &results, &runs_dir)?;
+            let horizons = t.elapsed();
+            write_replays(tmp)?;
+            Ok((horizons, t.elapsed() - horizons))
+        },
+    );
+    let (figs, figures_wall) = figs?;
+    let (horizons_wall, replays_wall) = replays?;
+    phases.extend([
+        ("figures", figures_wall),
+        ("horizon-csv", horizons_wall),
+        ("replays", replays_wall),
+        ("figures-and-replays", t.elapsed()),
+    ]);
+    let t = Instant::now();
     let ablation = if ablation {
         let ab_start = Instant::now();
         let (choices, settings) = ablation_grid(study)?;
@@ -332,8 +329,9 @@ pub fn write_study(
     } else {
         None
     };
-    phase("ablation-noise", &mut phases);
+    phases.push(("ablation-noise", t.elapsed()));
     let total_wall = start.elapsed();
+    let t = Instant::now();
     report::write(
         study,
         &results,
@@ -347,13 +345,43 @@ pub fn write_study(
         ablation.as_ref(),
         tmp,
     )?;
-    phase("report", &mut phases);
+    phases.push(("report", t.elapsed()));
     write_study_timing(study, jobs, sim_wall, total_wall, &phases, ab_wall, tmp)?;
     Ok((results, start.elapsed()))
 }
 
+/// The LNMPC's predictions of the scenario runs, beside their time series (for the replays).
+fn write_horizons(study: &Study, results: &[RunResult], runs_dir: &Path) -> Result<()> {
+    for r in results {
+        if let Some(h) = r.horizon.as_deref().filter(|h| !h.is_empty()) {
+            let p = runs_dir.join(format!("{}.horizon.csv", study.jobs[r.job].id));
+            let f = create_file(&p).with_context(|| format!("cannot create {}", p.display()))?;
+            vrp_study::horizon::write_csv(f, h)
+                .and_then(|mut w| w.flush())
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// One replay per scenario, built from the files already written in `dir` (as `vrpg view DIR`
+/// would).
+fn write_replays(dir: &Path) -> Result<()> {
+    for current in crate::view::results_currents(dir)? {
+        let source = crate::view::Source::Results(dir.to_path_buf(), current.clone());
+        let (title, runs) = crate::view::load(&source)?;
+        write_new_file(
+            &dir.join(format!("replay_{current}.html")),
+            crate::view::replay_html(&title, &runs)?.as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
 /// Append the whole study's wall times to `timing.csv` (they used to be in the report, which must be
-/// the same for the same seed).
+/// the same for the same seed): `study:simulations`, one `study:phase:<name>` row per phase after
+/// them (`figures` runs beside `horizon-csv` + `replays`; `figures-and-replays` is the wall time of
+/// the pair), and `study:total` (everything but the report).
 fn write_study_timing(
     study: &Study,
     jobs: usize,
