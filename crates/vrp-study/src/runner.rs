@@ -217,3 +217,75 @@ pub fn run_study_jobs(
         },
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Costs in a shuffled order, so that item order, cost order and halves of the list all differ.
+    const COSTS: [f64; 12] = [3.0, 50.0, 1.0, 7.0, 50.0, 2.0, 9.0, 0.5, 40.0, 4.0, 1.0, 8.0];
+
+    /// Item indices in decreasing cost, ties in item order: the order a free thread takes them.
+    fn lpt_order() -> Vec<usize> {
+        let mut o: Vec<usize> = (0..COSTS.len()).collect();
+        o.sort_by(|&a, &b| COSTS[b].total_cmp(&COSTS[a]).then(a.cmp(&b)));
+        o
+    }
+
+    #[test]
+    fn results_are_in_item_order_and_items_start_costliest_first() {
+        for threads in [1, 2, 3] {
+            let started = Mutex::new(Vec::new());
+            let out = par_map(
+                &COSTS,
+                threads,
+                |c| *c,
+                |i, c| {
+                    started.lock().unwrap().push(i);
+                    // Long enough that every thread is busy before the first item ends.
+                    std::thread::sleep(Duration::from_millis(3));
+                    Ok((i, *c * 2.0))
+                },
+            )
+            .unwrap();
+            let expect: Vec<(usize, f64)> =
+                COSTS.iter().enumerate().map(|(i, c)| (i, c * 2.0)).collect();
+            assert_eq!(out, expect, "{threads} threads");
+            let started = started.into_inner().unwrap();
+            let lpt = lpt_order();
+            if threads == 1 {
+                assert_eq!(started, lpt);
+            }
+            // The first `threads` items started are the costliest ones, whichever thread took them
+            // (a list split between the threads would start one thread in the middle of it).
+            let mut first: Vec<usize> = started[..threads].to_vec();
+            first.sort_unstable();
+            let mut want = lpt[..threads].to_vec();
+            want.sort_unstable();
+            assert_eq!(first, want, "{threads} threads: started {started:?}");
+        }
+    }
+
+    #[test]
+    fn an_error_stops_new_items_and_is_reported() {
+        let failing = lpt_order()[3];
+        let started = Mutex::new(Vec::new());
+        let e = par_map(
+            &COSTS,
+            1,
+            |c| *c,
+            |i, _| {
+                started.lock().unwrap().push(i);
+                if i == failing {
+                    crate::bail!("item {i} failed");
+                }
+                Ok(i)
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains(&format!("item {failing} failed")), "{e}");
+        // One thread: the three costlier items and the failing one ran, nothing after it.
+        assert_eq!(started.into_inner().unwrap(), lpt_order()[..4].to_vec());
+        assert!(par_map(&COSTS, 0, |c| *c, |i, _| Ok(i)).is_err());
+    }
+}
