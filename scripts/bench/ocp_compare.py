@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Time the same LNMPC OCP in CasADi/IPOPT and in the Rust solver, and print the ratios.
 
-States come from a closed-loop run (`vrpg run paper-constant-current`), so both solvers see the states the
+States come from a closed-loop run of paper-constant-current with `[guidance.lnmpc] formulation = "paper"` (Eq. 39;
+the presets' default is the smooth formulation: scripts/bench/lnmpc_all.sh makes that run), so both solvers see the states the
 loop sees. Two comparisons:
   cold : a sample of states, each solved from the auxiliary-law rollout; Rust via `vrpg ocp` (same JSON
          problem), IPOPT via CasADi (tol 1e-8 here, a fair "converged" setting, not the 1e-10 of the fixture).
@@ -53,7 +54,7 @@ def main():
         r = ocp.solve(chi[i].tolist(), st[0][1])
         t_ip.append(r["time_s"] * 1e6)
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-        json.dump({"settings": {"cost_form": "paper", "clf": "first"}, "psid_dot": psid,
+        json.dump({"settings": {"formulation": "paper", "cost_form": "paper", "clf": "first"}, "psid_dot": psid,
                    "states": chi[idx].tolist()}, f)
         name = f.name
     out = json.loads(subprocess.run([a.vrpg, "ocp", "--input", name], check=True, capture_output=True,

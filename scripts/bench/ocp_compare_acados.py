@@ -9,7 +9,8 @@ constraint h(x0, u0) = -x_e u0 - E_x y_e r0 <= -x_e u_h - E_x y_e r_h, with (u_h
 auxiliary law (Eq. 43); the upper bound is set per solve (h exists on every stage in this acados
 version, which has no stage-0-only h; its bounds are +-1e3 for k >= 1).
 
-States come from a closed-loop run (`vrpg run paper-constant-current`), as in scripts/bench/ocp_compare.py:
+States come from a closed-loop run of paper-constant-current with `[guidance.lnmpc] formulation = "paper"` (Eq. 39;
+the presets' default is the smooth formulation: scripts/bench/lnmpc_all.sh makes that run), as in scripts/bench/ocp_compare.py:
   cold : `--cold` states spread over the run, each from the auxiliary-law rollout (x and u initialised);
          Rust via `vrpg ocp` (same states, its own cold start), first inputs compared.
   warm : the first `--warm` closed-loop states, each warm-started from the previous acados solution shifted
@@ -188,7 +189,7 @@ def main():
     print(f"acados generated code in {workdir}; {QP_SOLVER}, qp_solver_cond_N = {QP_COND_N or N}, tol {a.tol}")
     idx = np.linspace(0, len(chi) - 1, a.cold).astype(int)
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-        json.dump({"settings": {"cost_form": "paper", "clf": "first"}, "psid_dot": PSID,
+        json.dump({"settings": {"formulation": "paper", "cost_form": "paper", "clf": "first"}, "psid_dot": PSID,
                    "states": chi[idx].tolist()}, f)
         name = f.name
     out = json.loads(subprocess.run([a.vrpg, "ocp", "--input", name], check=True, capture_output=True,
