@@ -223,7 +223,9 @@ mod tests {
     use super::*;
 
     /// Costs in a shuffled order, so that item order, cost order and halves of the list all differ.
-    const COSTS: [f64; 12] = [3.0, 50.0, 1.0, 7.0, 50.0, 2.0, 9.0, 0.5, 40.0, 4.0, 1.0, 8.0];
+    const COSTS: [f64; 12] = [
+        3.0, 50.0, 1.0, 7.0, 50.0, 2.0, 9.0, 0.5, 40.0, 4.0, 1.0, 8.0,
+    ];
 
     /// Item indices in decreasing cost, ties in item order: the order a free thread takes them.
     fn lpt_order() -> Vec<usize> {
@@ -248,8 +250,11 @@ mod tests {
                 },
             )
             .unwrap();
-            let expect: Vec<(usize, f64)> =
-                COSTS.iter().enumerate().map(|(i, c)| (i, c * 2.0)).collect();
+            let expect: Vec<(usize, f64)> = COSTS
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (i, c * 2.0))
+                .collect();
             assert_eq!(out, expect, "{threads} threads");
             let started = started.into_inner().unwrap();
             let lpt = lpt_order();
@@ -283,7 +288,10 @@ mod tests {
             },
         )
         .unwrap_err();
-        assert!(e.to_string().contains(&format!("item {failing} failed")), "{e}");
+        assert!(
+            e.to_string().contains(&format!("item {failing} failed")),
+            "{e}"
+        );
         // One thread: the three costlier items and the failing one ran, nothing after it.
         assert_eq!(started.into_inner().unwrap(), lpt_order()[..4].to_vec());
         assert!(par_map(&COSTS, 0, |c| *c, |i, _| Ok(i)).is_err());
