@@ -198,7 +198,7 @@ pub struct LnmpcSettings {
     /// Wall-time budget per solve (µs), > 0. The solve checks it before every pass after the first
     /// few, and past it stops with `TimeOut` (the guidance law then falls back to the auxiliary law),
     /// so a solve takes at most the budget plus one iteration's unit of work (a Riccati recursion,
-    /// a gradient pass and a cost pass, ≈ 15 µs on the benchmark machine; `docs/solver.md`, "Worst
+    /// a gradient pass and a cost pass, ≈ 10 µs on the benchmark machine; `docs/solver.md`, "Worst
     /// case per step"). Default none (omit the key): in simulation a wall-clock budget makes the
     /// trajectory depend on the machine's load, so a seed would no longer fix the result;
     /// `max_iterations` is the deterministic budget there. On a vehicle set it, e.g. 20000 (20 % of

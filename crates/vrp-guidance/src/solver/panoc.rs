@@ -1165,6 +1165,8 @@ impl LnmpcSolver {
         }
         // Adjoint λ_{k+1} of the rollout at u (as in `Objective::cost_grad`).
         let mut lam = px;
+        // (ψ_{k+1}, sin ψ_{k+1}, cos ψ_{k+1}) for the Newton term.
+        let mut heading: Option<(f64, f64, f64)> = None;
         for k in (0..n).rev() {
             let s = &self.sens[k];
             let a = [
@@ -1238,20 +1240,25 @@ impl LnmpcSolver {
                 }
             }
             if newton {
-                let t = stage_lagrangian_hessian(&x, v, prob.psid_dot[k], h, p, &lam);
-                for i in 0..3 {
-                    for j in 0..3 {
-                        hxx[i][j] += t[i][j];
+                // sin, cos of ψ_k by rotation from ψ_{k+1}'s (a small angle; libm otherwise).
+                let psi = x[2];
+                let sc = match heading {
+                    Some((pn, sn, cn)) if (psi - pn).abs() <= 0.125 => {
+                        let (sd, cd) = small_angle_sin_cos(psi - pn);
+                        (sn * cd + cn * sd, cn * cd - sn * sd)
                     }
-                }
-                for i in 0..2 {
-                    for j in 0..3 {
-                        hvx[i][j] += t[3 + i][j];
-                    }
-                    for j in 0..2 {
-                        hvv[i][j] += t[3 + i][3 + j];
-                    }
-                }
+                    _ => psi.sin_cos(),
+                };
+                heading = Some((psi, sc.0, sc.1));
+                let t = stage_lagrangian_hessian(&x, sc, v, prob.psid_dot[k], h, p, &lam);
+                // Its non-zero entries (`stage_lagrangian_hessian`): ψψ, and r with x, y, ψ, u, r.
+                hxx[2][2] += t[2][2];
+                hvx[1][0] += t[4][0];
+                hvx[1][1] += t[4][1];
+                hvx[1][2] += t[4][2];
+                hvv[0][1] += t[3][4];
+                hvv[1][0] += t[4][3];
+                hvv[1][1] += t[4][4];
             }
             lam = lam_k;
             // Q-function blocks: PA = Pχχ A, M = Pχχ B + Pχp.
@@ -1302,12 +1309,13 @@ impl LnmpcSolver {
             for j in 0..3 {
                 gx[j] += qvx[0][j] * cst[0] + qvx[1][j] * cst[1];
             }
-            // Reduce onto the free basis: Qwz = Zᵀ[Qvχ, Qvp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv.
+            // Reduce onto the free basis: Qwz = Zᵀ[Qvχ, Qvp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv (the
+            // unused columns of Z are zero, so fixed-length loops give zero rows there).
             let fb = self.gn_basis[k];
             let mut qwz = [[0.0; 5]; 2];
             let mut qww = [[0.0; 2]; 2];
             let mut qw = [0.0; 2];
-            for cc in 0..fb.m {
+            for cc in 0..2 {
                 let z = fb.z[cc];
                 for j in 0..3 {
                     qwz[cc][j] = z[0] * qvx[0][j] + z[1] * qvx[1][j];
@@ -1315,7 +1323,7 @@ impl LnmpcSolver {
                 qwz[cc][3] = -z[0] * c[0];
                 qwz[cc][4] = -z[1] * c[1];
                 qw[cc] = z[0] * gv[0] + z[1] * gv[1];
-                for c2 in 0..fb.m {
+                for c2 in 0..2 {
                     let z2 = fb.z[c2];
                     qww[cc][c2] = z[0] * (qvv[0][0] * z2[0] + qvv[0][1] * z2[1])
                         + z[1] * (qvv[1][0] * z2[0] + qvv[1][1] * z2[1]);
@@ -1335,16 +1343,17 @@ impl LnmpcSolver {
                     if !(det > 0.0 && qww[0][0] > 0.0 && det.is_finite()) {
                         return false;
                     }
+                    let id = 1.0 / det;
                     inv = [
-                        [qww[1][1] / det, -qww[0][1] / det],
-                        [-qww[1][0] / det, qww[0][0] / det],
+                        [qww[1][1] * id, -qww[0][1] * id],
+                        [-qww[1][0] * id, qww[0][0] * id],
                     ];
                 }
                 _ => {}
             }
             let mut kg = [[0.0; 5]; 2];
             let mut kf = [0.0; 2];
-            for cc in 0..fb.m {
+            for cc in 0..2 {
                 for j in 0..5 {
                     kg[cc][j] = -(inv[cc][0] * qwz[0][j] + inv[cc][1] * qwz[1][j]);
                 }
@@ -1384,6 +1393,15 @@ impl LnmpcSolver {
     }
 }
 
+/// `(sin d, cos d)` for `|d| ≤ 1/8` by their Taylor series (error < 1e-13 there).
+#[inline]
+fn small_angle_sin_cos(d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+    let c = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (s, c)
+}
+
 /// Whether [`project_stage0`] of `v` onto `box ∩ {a·w ≤ b}`, when it lies on the line `a·w = b`,
 /// is a vertex of line ∩ box: the same clamp of the line parameter as there, decided on the
 /// parameter rather than on the projected coordinates (which rounding can leave a hair inside the
@@ -1421,11 +1439,13 @@ fn clamped_to_a_vertex(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> bool 
 /// f₃ = ψ̇_d − r                    g₃ = 0
 /// ```
 ///
-/// and their non-zero second derivatives written out below (λ₃ drops out: f₃, g₃ are affine). The
-/// `O(h³)` rest is checked against central differences of the exact RK4 sensitivities in the tests.
+/// and their non-zero second derivatives written out below (λ₃ drops out: f₃, g₃ are affine); `(s, c)`
+/// are `sin ψ_e`, `cos ψ_e`. The `O(h³)` rest is checked against central differences of the exact RK4
+/// sensitivities in the tests.
 #[inline]
 fn stage_lagrangian_hessian(
     chi: &[f64; 3],
+    (s, c): (f64, f64),
     v: [f64; 2],
     psid_dot: f64,
     h: f64,
@@ -1433,7 +1453,6 @@ fn stage_lagrangian_hessian(
     lam: &[f64; 3],
 ) -> [[f64; 5]; 5] {
     let (x, y) = (chi[0], chi[1]);
-    let (s, c) = chi[2].sin_cos();
     let (u, r, w) = (v[0], v[1], psid_dot);
     let (ud, ex) = (p.ud, p.ex);
     let (l1, l2) = (lam[0], lam[1]);
@@ -1672,8 +1691,15 @@ mod tests {
         for (z, w, lam) in cases {
             let mut errs = [0.0; 2];
             for (e, h) in errs.iter_mut().zip([0.1, 0.05]) {
-                let approx =
-                    stage_lagrangian_hessian(&[z[0], z[1], z[2]], [z[3], z[4]], w, h, &p, &lam);
+                let approx = stage_lagrangian_hessian(
+                    &[z[0], z[1], z[2]],
+                    z[2].sin_cos(),
+                    [z[3], z[4]],
+                    w,
+                    h,
+                    &p,
+                    &lam,
+                );
                 let exact = lagrangian_hessian_by_differences(z, w, h, &p, &lam);
                 let scale = exact.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
                 let err = (0..5)
