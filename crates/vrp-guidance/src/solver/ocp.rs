@@ -414,23 +414,24 @@ pub fn clf_halfplane_in(chi0: &[f64; 3], p: &OcpParams, reference: &InputBox) ->
     (a, a[0] * uh + a[1] * rh)
 }
 
-/// Euclidean projection of `v` onto `box ∩ {a·w ≤ b}` (2-D), assuming the set is non-empty.
-///
-/// If the box projection satisfies the half-plane it is the answer; otherwise the projection lies on
-/// the line `a·w = b` (a projection onto an intersection of convex sets that is not the projection onto
-/// the first set lies on the boundary of the second), i.e. on the segment line ∩ box, where it is a 1-D
-/// clamp. The result is clipped into the box once more so the box holds exactly.
-pub fn project_stage0(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> [f64; 2] {
-    let (cu, cr) = bx.clip(v[0], v[1]);
+/// The line `a·w = b` (`a ≠ 0`) as `p0 + t·d` (`p0` its point closest to the origin, `d = (−a₁, a₀)`),
+/// the parameter `t` of `v`'s orthogonal projection on it, and the interval `[lo, hi]` of `t` inside
+/// the box (empty, `lo > hi`, only if the line misses the box). Shared by [`project_stage0`] and the
+/// solver's vertex test, so both clamp the same parameter.
+pub(crate) struct LineInBox {
+    pub(crate) p0: [f64; 2],
+    pub(crate) d: [f64; 2],
+    pub(crate) t: f64,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
+}
+
+/// See [`LineInBox`].
+pub(crate) fn line_in_box(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> LineInBox {
     let aa = a[0] * a[0] + a[1] * a[1];
-    if aa == 0.0 || a[0] * cu + a[1] * cr <= b {
-        return [cu, cr];
-    }
-    // Line point closest to the origin and direction along the line.
     let p0 = [a[0] * b / aa, a[1] * b / aa];
     let d = [-a[1], a[0]];
-    let dd = aa;
-    let mut t = (d[0] * (v[0] - p0[0]) + d[1] * (v[1] - p0[1])) / dd;
+    let t = (d[0] * (v[0] - p0[0]) + d[1] * (v[1] - p0[1])) / aa;
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     for (i, (mn, mx)) in [(bx.u_min, bx.u_max), (bx.r_min, bx.r_max)]
         .into_iter()
@@ -443,13 +444,35 @@ pub fn project_stage0(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> [f64; 
             hi = hi.min(t1.max(t2));
         }
     }
+    LineInBox { p0, d, t, lo, hi }
+}
+
+/// Euclidean projection of `v` onto `box ∩ {a·w ≤ b}` (2-D), assuming the set is non-empty.
+///
+/// If the box projection satisfies the half-plane it is the answer; otherwise the projection lies on
+/// the line `a·w = b` (a projection onto an intersection of convex sets that is not the projection onto
+/// the first set lies on the boundary of the second), i.e. on the segment line ∩ box, where it is a 1-D
+/// clamp. The result is clipped into the box once more so the box holds exactly.
+pub fn project_stage0(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> [f64; 2] {
+    let (cu, cr) = bx.clip(v[0], v[1]);
+    let aa = a[0] * a[0] + a[1] * a[1];
+    if aa == 0.0 || a[0] * cu + a[1] * cr <= b {
+        return [cu, cr];
+    }
+    let LineInBox {
+        p0,
+        d,
+        t,
+        mut lo,
+        mut hi,
+    } = line_in_box(v, a, b, bx);
     if lo > hi {
         // Only by rounding (the set contains h(χ̂)): take the midpoint.
         let m = 0.5 * (lo + hi);
         lo = m;
         hi = m;
     }
-    t = sat(t, lo, hi);
+    let t = sat(t, lo, hi);
     let w = [p0[0] + t * d[0], p0[1] + t * d[1]];
     let (wu, wr) = bx.clip(w[0], w[1]);
     [wu, wr]

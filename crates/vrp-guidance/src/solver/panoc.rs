@@ -532,18 +532,7 @@ impl LnmpcSolver {
             }
             self.u[2 * k] += dv[0];
             self.u[2 * k + 1] += dv[1];
-            let s = &self.sens[j];
-            let mut nz = [0.0; 5];
-            for (i, nzi) in nz.iter_mut().enumerate().take(3) {
-                *nzi = s[5 * i] * dz[0]
-                    + s[5 * i + 1] * dz[1]
-                    + s[5 * i + 2] * dz[2]
-                    + s[5 * i + 3] * dv[0]
-                    + s[5 * i + 4] * dv[1];
-            }
-            nz[3] = dv[0];
-            nz[4] = dv[1];
-            dz = nz;
+            dz = propagate_tangent(&self.sens[j], dz, dv);
         }
         // The repeated last input moves with the one before it.
         if n >= 2 {
@@ -1116,18 +1105,7 @@ impl LnmpcSolver {
             }
             self.d[2 * k] = dv[0];
             self.d[2 * k + 1] = dv[1];
-            let s = &self.sens[k];
-            let mut nz = [0.0; NZ];
-            for (i, nzi) in nz.iter_mut().enumerate().take(3) {
-                *nzi = s[5 * i] * dz[0]
-                    + s[5 * i + 1] * dz[1]
-                    + s[5 * i + 2] * dz[2]
-                    + s[5 * i + 3] * dv[0]
-                    + s[5 * i + 4] * dv[1];
-            }
-            nz[3] = dv[0];
-            nz[4] = dv[1];
-            dz = nz;
+            dz = propagate_tangent(&self.sens[k], dz, dv);
         }
         self.predictor_ok = true;
         true
@@ -1393,6 +1371,24 @@ impl LnmpcSolver {
     }
 }
 
+/// One stage of the linearised rollout on the augmented state `z = [χ, v_prev]`: `δz⁺ = [A δχ + B δv, δv]`
+/// with `[A | B]` the stage's RK4 sensitivities (3×5, row-major) — how a change of the inputs moves the
+/// predicted states, for the Gauss–Newton step and the warm start's tangential predictor alike.
+#[inline]
+fn propagate_tangent(s: &[f64; 15], dz: [f64; 5], dv: [f64; 2]) -> [f64; 5] {
+    let mut nz = [0.0; 5];
+    for (i, nzi) in nz.iter_mut().enumerate().take(3) {
+        *nzi = s[5 * i] * dz[0]
+            + s[5 * i + 1] * dz[1]
+            + s[5 * i + 2] * dz[2]
+            + s[5 * i + 3] * dv[0]
+            + s[5 * i + 4] * dv[1];
+    }
+    nz[3] = dv[0];
+    nz[4] = dv[1];
+    nz
+}
+
 /// `(sin d, cos d)` for `|d| ≤ 1/8` by their Taylor series (error < 1e-13 there).
 #[inline]
 fn small_angle_sin_cos(d: f64) -> (f64, f64) {
@@ -1408,23 +1404,8 @@ fn small_angle_sin_cos(d: f64) -> (f64, f64) {
 /// box at a vertex, and a vertex counted as a free line direction makes every Gauss–Newton step
 /// leave the box and be cut back).
 fn clamped_to_a_vertex(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> bool {
-    let aa = a[0] * a[0] + a[1] * a[1];
-    let p0 = [a[0] * b / aa, a[1] * b / aa];
-    let d = [-a[1], a[0]];
-    let t = (d[0] * (v[0] - p0[0]) + d[1] * (v[1] - p0[1])) / aa;
-    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-    for (i, (mn, mx)) in [(bx.u_min, bx.u_max), (bx.r_min, bx.r_max)]
-        .into_iter()
-        .enumerate()
-    {
-        if d[i] != 0.0 {
-            let t1 = (mn - p0[i]) / d[i];
-            let t2 = (mx - p0[i]) / d[i];
-            lo = lo.max(t1.min(t2));
-            hi = hi.min(t1.max(t2));
-        }
-    }
-    t <= lo || t >= hi
+    let line = super::ocp::line_in_box(v, a, b, bx);
+    line.t <= line.lo || line.t >= line.hi
 }
 
 /// The second-order term of the dynamics in the Hessian of the Lagrangian of one stage,
