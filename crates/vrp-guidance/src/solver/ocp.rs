@@ -152,7 +152,7 @@ struct StageAngles {
 /// below `x¹³/13! ≈ 3e-22` resp. `x¹²/12! ≈ 3e-20`, far under one rounding (1.1e-16), so the result is
 /// libm's to a few units in the last place (tested against it).
 #[inline]
-fn small_angle_sin_cos(x: f64) -> (f64, f64) {
+pub(super) fn small_angle_sin_cos(x: f64) -> (f64, f64) {
     if x.abs() > 0.125 {
         return x.sin_cos();
     }

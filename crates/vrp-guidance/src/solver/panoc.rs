@@ -20,7 +20,9 @@
 //!
 //! All buffers are allocated in [`LnmpcSolver::new`]; [`LnmpcSolver::solve`] does not allocate.
 
-use super::ocp::{project_stage0, stage_map, Objective, OcpParams, OcpProblem};
+use super::ocp::{
+    project_stage0, small_angle_sin_cos, stage_map, Objective, OcpParams, OcpProblem,
+};
 use super::{ClfMode, FaultInjection, LnmpcSettings, OcpError, SolverMode, SolverStatus};
 use crate::auxiliary::InputBox;
 use crate::ConfigError;
@@ -343,7 +345,8 @@ impl LnmpcSolver {
         }
     }
 
-    /// `ubar = Π(u − γ g)`, `r = u − ubar`.
+    /// `ubar = Π(u − γ g)`, `r = u − ubar`, and the sums of `r` every use of it needs (`FbSums`), in
+    /// the same pass.
     #[allow(clippy::too_many_arguments)] // all borrowed buffers of one step; a struct would only rename them
     fn forward_backward(
         &self,
@@ -354,14 +357,34 @@ impl LnmpcSolver {
         r: &mut [f64],
         prob: &OcpProblem<'_>,
         half: ([f64; 2], f64),
-    ) {
+    ) -> FbSums {
         for i in 0..u.len() {
             ubar[i] = u[i] - gamma * g[i];
         }
         self.project(ubar, prob, half);
+        let mut sums = FbSums::default();
         for i in 0..u.len() {
-            r[i] = u[i] - ubar[i];
+            let ri = u[i] - ubar[i];
+            r[i] = ri;
+            sums.rr += ri * ri;
+            sums.gr += g[i] * ri;
+            sums.r_max = sums.r_max.max(ri.abs());
         }
+        sums
+    }
+
+    /// `J`, `∇J`, states and sensitivities at `self.u` (one gradient pass, counted); None if the cost or
+    /// the gradient is not finite.
+    fn gradient_at_u(&mut self, prob: &OcpProblem<'_>) -> Option<f64> {
+        let f = self.obj.cost_grad(
+            &self.u,
+            prob,
+            &mut self.states,
+            &mut self.sens,
+            &mut self.grad,
+        );
+        self.work.gradient_passes += 1;
+        (f.is_finite() && self.grad.iter().all(|g| g.is_finite())).then_some(f)
     }
 
     fn lbfgs_direction(&mut self) {
@@ -522,14 +545,7 @@ impl LnmpcSolver {
         let mut dv = [0.0; 2];
         for k in 0..n.saturating_sub(1) {
             let j = k + 1;
-            let fb = self.gn_basis[j];
-            let kg = self.gn_gain[j];
-            dv = [0.0; 2];
-            for (z, kc) in fb.z.iter().zip(&kg).take(fb.m) {
-                let w: f64 = kc.iter().zip(&dz).map(|(a, b)| a * b).sum();
-                dv[0] += z[0] * w;
-                dv[1] += z[1] * w;
-            }
+            dv = self.gn_basis[j].feedback(&self.gn_gain[j], [0.0; 2], &dz);
             self.u[2 * k] += dv[0];
             self.u[2 * k + 1] += dv[1];
             dz = propagate_tangent(&self.sens[j], dz, dv);
@@ -744,18 +760,10 @@ impl LnmpcSolver {
         let mut u = std::mem::take(&mut self.u);
         self.project(&mut u, prob, half);
         self.u = u;
-        let mut f_u = self.obj.cost_grad(
-            &self.u,
-            prob,
-            &mut self.states,
-            &mut self.sens,
-            &mut self.grad,
-        );
-        self.work.gradient_passes += 1;
-        if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
+        let Some(mut f_u) = self.gradient_at_u(prob) else {
             self.ubar.copy_from_slice(&self.u);
             return (SolverStatus::NumericalFailure, 0, f64::NAN, None);
-        }
+        };
         let n2 = self.u.len();
         // A warm start keeps the step size of the previous solve (the problem changes little from
         // one guidance step to the next; the check below still doubles L where it must): no
@@ -773,7 +781,10 @@ impl LnmpcSolver {
 
         let mut ubar = std::mem::take(&mut self.ubar);
         let mut r = std::mem::take(&mut self.r);
-        self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
+        // ‖r‖², ∇Jᵀr and ‖r‖∞ of the current (u, r): from the pass that made r, for the Lipschitz
+        // check, the termination test and the envelope alike.
+        let mut sums =
+            self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
         self.ubar = ubar;
         self.r = r;
 
@@ -783,8 +794,7 @@ impl LnmpcSolver {
             let f_bar = loop {
                 let f_bar = self.obj.cost(&self.ubar, prob, &mut self.states_bar);
                 self.work.cost_passes += 1;
-                let rr = dot(&self.r, &self.r);
-                let gr = dot(&self.grad, &self.r);
+                let (rr, gr) = (sums.rr, sums.gr);
                 if !f_bar.is_finite() {
                     return (SolverStatus::NumericalFailure, it, f64::NAN, None);
                 }
@@ -797,7 +807,7 @@ impl LnmpcSolver {
                 if t0.elapsed().as_secs_f64() * 1e6 > budget {
                     // Out of time in the check: `ū` is feasible and `f_bar` is its cost.
                     self.lip = lip;
-                    let res = inf_norm(&self.r) / gamma;
+                    let res = sums.r_max / gamma;
                     return (SolverStatus::TimeOut, it, res, Some(f_bar));
                 }
                 lip *= 2.0;
@@ -807,13 +817,14 @@ impl LnmpcSolver {
                 self.mem_head = 0;
                 let mut ubar = std::mem::take(&mut self.ubar);
                 let mut r = std::mem::take(&mut self.r);
-                self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
+                sums = self
+                    .forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
                 self.ubar = ubar;
                 self.r = r;
             };
             // 2. Termination. `ū` is what a solve returns, and `f_bar`, `states_bar` are its cost and
             //    predicted states: the publication needs no further pass.
-            let res = inf_norm(&self.r) / gamma;
+            let res = sums.r_max / gamma;
             if !res.is_finite() {
                 return (SolverStatus::NumericalFailure, it, res, None);
             }
@@ -847,11 +858,11 @@ impl LnmpcSolver {
                 }
                 self.u_new = t;
             }
-            let rr = dot(&self.r, &self.r);
-            let phi = f_u - dot(&self.grad, &self.r) + rr / (2.0 * gamma);
+            let rr = sums.rr;
+            let phi = f_u - sums.gr + rr / (2.0 * gamma);
             let sigma = 0.5 * (1.0 - gamma * lip) / (2.0 * gamma);
             let mut tau = 1.0;
-            let f_new = loop {
+            let (f_new, sums_new) = loop {
                 for i in 0..n2 {
                     self.u_new[i] = if tau == 0.0 {
                         self.ubar[i]
@@ -869,7 +880,7 @@ impl LnmpcSolver {
                 self.work.gradient_passes += 1;
                 let mut ubar_new = std::mem::take(&mut self.ubar_new);
                 let mut r_new = std::mem::take(&mut self.r_new);
-                self.forward_backward(
+                let s_new = self.forward_backward(
                     &self.u_new,
                     &self.grad_new,
                     gamma,
@@ -880,14 +891,13 @@ impl LnmpcSolver {
                 );
                 self.ubar_new = ubar_new;
                 self.r_new = r_new;
-                let phi_new = f_new - dot(&self.grad_new, &self.r_new)
-                    + dot(&self.r_new, &self.r_new) / (2.0 * gamma);
+                let phi_new = f_new - s_new.gr + s_new.rr / (2.0 * gamma);
                 if tau == 0.0 || (phi_new.is_finite() && phi_new <= phi - sigma * rr) {
-                    break f_new;
+                    break (f_new, s_new);
                 }
                 if over_budget() {
                     // `ū`, `f_bar` and `states_bar` are still those of the current iterate.
-                    let res = inf_norm(&self.r) / gamma;
+                    let res = sums.r_max / gamma;
                     return (SolverStatus::TimeOut, it, res, Some(f_bar));
                 }
                 tau = if tau > TAU_MIN { 0.5 * tau } else { 0.0 };
@@ -908,6 +918,7 @@ impl LnmpcSolver {
             std::mem::swap(&mut self.ubar, &mut self.ubar_new);
             std::mem::swap(&mut self.r, &mut self.r_new);
             f_u = f_new;
+            sums = sums_new;
             it += 1;
         }
     }
@@ -936,24 +947,18 @@ impl LnmpcSolver {
         let mut f_last = None;
         for it in 0..iterations {
             if it > 0 {
-                f_u = self.obj.cost_grad(
-                    &self.u,
-                    prob,
-                    &mut self.states,
-                    &mut self.sens,
-                    &mut self.grad,
-                );
-                self.work.gradient_passes += 1;
-                if !f_u.is_finite() || !self.grad.iter().all(|g| g.is_finite()) {
+                let Some(f) = self.gradient_at_u(prob) else {
                     return (SolverStatus::NumericalFailure, it, f64::NAN, None);
-                }
+                };
+                f_u = f;
             }
             let mut ubar = std::mem::take(&mut self.ubar);
             let mut r = std::mem::take(&mut self.r);
-            self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
+            let sums =
+                self.forward_backward(&self.u, &self.grad, gamma, &mut ubar, &mut r, prob, half);
             self.ubar = ubar;
             self.r = r;
-            res = inf_norm(&self.r) / gamma;
+            res = sums.r_max / gamma;
             self.work.gn_directions += 1;
             if !self.gn_direction_with(prob, half, gamma, self.rti_newton) {
                 for i in 0..n2 {
@@ -993,12 +998,44 @@ impl LnmpcSolver {
     }
 }
 
+/// The sums of the fixed-point residual `r = u − Π(u − γ∇J)` that the iteration uses, accumulated
+/// while `r` is formed (`LnmpcSolver::forward_backward`) in index order (so they equal the separate
+/// dot products): `‖r‖²`, `∇Jᵀr`, `‖r‖∞`.
+#[derive(Debug, Clone, Copy, Default)]
+struct FbSums {
+    rr: f64,
+    gr: f64,
+    r_max: f64,
+}
+
 /// The free directions of one stage's input step in the Gauss–Newton subproblem: `m` columns of `z`
 /// (unit vectors in `(u, r)`), `m ∈ {0, 1, 2}`.
 #[derive(Debug, Clone, Copy, Default)]
 struct FreeBasis {
     m: usize,
     z: [[f64; 2]; 2],
+}
+
+impl FreeBasis {
+    /// `Z (K δz + k)`: the free part of a stage's input step under the feedback `w = K δz + k` of
+    /// the Riccati recursion (`m = 2` is the identity basis). The previous-input components of `δz`
+    /// enter the sums first: they are known a stage earlier than the state's, so in the forward
+    /// sweep each stage waits for three products only.
+    #[inline]
+    fn feedback(&self, kg: &[[f64; 5]; 2], kf: [f64; 2], dz: &[f64; 5]) -> [f64; 2] {
+        let w = |c: usize| {
+            let k = &kg[c];
+            (kf[c] + k[3] * dz[3] + k[4] * dz[4] + k[0] * dz[0]) + (k[1] * dz[1] + k[2] * dz[2])
+        };
+        match self.m {
+            2 => [w(0), w(1)],
+            1 => {
+                let w0 = w(0);
+                [self.z[0][0] * w0, self.z[0][1] * w0]
+            }
+            _ => [0.0; 2],
+        }
+    }
 }
 
 impl LnmpcSolver {
@@ -1080,26 +1117,19 @@ impl LnmpcSolver {
         // 2. Backward Riccati recursion (`riccati_backward`): with the structured second-order
         //    term of the dynamics (Newton) unless that makes a stage's reduced Hessian indefinite,
         //    then the plain Gauss–Newton model.
-        const NZ: usize = 5;
         // Newton first; the Gauss–Newton model only if that fails (order matters: both fill the gains).
         let newton_ok = newton && self.riccati_backward(prob, true);
         if !newton_ok && !self.riccati_backward(prob, false) {
             return false;
         }
         // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
-        let mut dz = [0.0; NZ];
+        let mut dz = [0.0; 5];
         for k in 0..n {
-            let fb = self.gn_basis[k];
-            let (kg, kf) = (self.gn_gain[k], self.gn_ff[k]);
-            let mut dv = [
-                self.ubar[2 * k] - self.u[2 * k],
-                self.ubar[2 * k + 1] - self.u[2 * k + 1],
+            let fw = self.gn_basis[k].feedback(&self.gn_gain[k], self.gn_ff[k], &dz);
+            let dv = [
+                self.ubar[2 * k] - self.u[2 * k] + fw[0],
+                self.ubar[2 * k + 1] - self.u[2 * k + 1] + fw[1],
             ];
-            for c in 0..fb.m {
-                let w = (0..NZ).map(|j| kg[c][j] * dz[j]).sum::<f64>() + kf[c];
-                dv[0] += fb.z[c][0] * w;
-                dv[1] += fb.z[c][1] * w;
-            }
             if !(dv[0].is_finite() && dv[1].is_finite()) {
                 return false;
             }
@@ -1116,7 +1146,12 @@ impl LnmpcSolver {
     /// input-rate term of the smooth formulation, `‖v_k − v_{k−1}‖²_W/δ`, is a stage cost of
     /// `(z_k, v_k)`: `z_{k+1} = [F(χ_k, v_k), v_k]`, `δz_0 = 0` (χ̂ and the applied input are data).
     /// The structure of `z`'s dynamics (the next state does not depend on `v_{k−1}`, the new
-    /// `v_{k−1}` is `v_k`) is used block by block: `P = [[Pχχ, Pχp], [Pχpᵀ, Ppp]]`.
+    /// `v_{k−1}` is `v_k`) is used block by block: `P = [[Pχχ, Pχp], [Pχpᵀ, Ppp]]`; so is that of
+    /// the stage map's sensitivities, whose ψ-row is `[0, 0, 1, 0, −δ]` (ψ̇_e = ψ̇_d − r:
+    /// `stage_map_sens`), and that of the free basis (the identity when both inputs are free): the
+    /// products with those zeros and ones are left out and every other product is summed in the
+    /// order of the dense form, so the result is the dense form's to the last bit (test
+    /// `structured_recursion_is_the_dense_one`).
     ///
     /// With `newton` the stage Hessian also has the second-order term of the dynamics,
     /// `Σ_i λ_{k+1,i} ∇²F_{k,i}` (λ the adjoint of the rollout at `u`), from the Taylor expansion of
@@ -1131,28 +1166,33 @@ impl LnmpcSolver {
         let p = &prob.params;
         let h = o.dt;
         let inc_on = o.inc != [0.0; 2];
+        // The stage weights 2δQ, 2δR and the rate term's 2W/δ, the same at every stage.
+        let wq = [2.0 * h * o.q[0], 2.0 * h * o.q[1], 2.0 * h * o.q[2]];
+        let wr = [2.0 * h * o.r[0], 2.0 * h * o.r[1]];
+        let wc = [2.0 * o.inc[0] / h, 2.0 * o.inc[1] / h];
         let xn = self.states[n];
-        let mut pxx = [[0.0; 3]; 3];
-        let mut pxp = [[0.0; 2]; 3];
-        let mut ppp = [[0.0; 2]; 2];
-        let mut px = [0.0; 3];
-        let mut pp = [0.0; 2];
+        let mut vf = ValueFn {
+            xx: [[0.0; 3]; 3],
+            xp: [[0.0; 2]; 3],
+            pp: [[0.0; 2]; 2],
+            x: [0.0; 3],
+            p: [0.0; 2],
+        };
         for i in 0..3 {
-            pxx[i][i] = 2.0 * o.p[i];
-            px[i] = 2.0 * o.p[i] * xn[i];
+            vf.xx[i][i] = 2.0 * o.p[i];
+            vf.x[i] = 2.0 * o.p[i] * xn[i];
         }
         // Adjoint λ_{k+1} of the rollout at u (as in `Objective::cost_grad`).
-        let mut lam = px;
+        let mut lam = vf.x;
         // (ψ_{k+1}, sin ψ_{k+1}, cos ψ_{k+1}) for the Newton term.
         let mut heading: Option<(f64, f64, f64)> = None;
         for k in (0..n).rev() {
             let s = &self.sens[k];
-            let a = [
-                [s[0], s[1], s[2]],
-                [s[5], s[6], s[7]],
-                [s[10], s[11], s[12]],
-            ];
-            let b = [[s[3], s[4]], [s[8], s[9]], [s[13], s[14]]];
+            debug_assert!(s[10] == 0.0 && s[11] == 0.0 && s[12] == 1.0 && s[13] == 0.0);
+            // Rows 0–1 of A and B by column, and B's ψ-row entry ∂ψ⁺/∂r.
+            let acol = [[s[0], s[5]], [s[1], s[6]], [s[2], s[7]]];
+            let bcol = [[s[3], s[8]], [s[4], s[9]]];
+            let b2r = s[14];
             let x = self.states[k];
             let v = [self.u[2 * k], self.u[2 * k + 1]];
             let vr = o.vref(prob.psid_dot[k], p);
@@ -1165,12 +1205,12 @@ impl LnmpcSolver {
             let mut c = [0.0; 2];
             let mut qp = [0.0; 2];
             for i in 0..3 {
-                hxx[i][i] = 2.0 * h * o.q[i];
-                qx[i] = 2.0 * h * o.q[i] * x[i];
+                hxx[i][i] = wq[i];
+                qx[i] = wq[i] * x[i];
             }
             for i in 0..2 {
-                hvv[i][i] = 2.0 * h * o.r[i];
-                rv[i] = 2.0 * h * o.r[i] * (v[i] - vr[i]);
+                hvv[i][i] = wr[i];
+                rv[i] = wr[i] * (v[i] - vr[i]);
             }
             if inc_on {
                 // Input rate v − p with p = v_{k−1}, where that input exists.
@@ -1181,7 +1221,7 @@ impl LnmpcSolver {
                 };
                 if let Some(pr) = before {
                     for i in 0..2 {
-                        c[i] = 2.0 * o.inc[i] / h;
+                        c[i] = wc[i];
                         let d = c[i] * (v[i] - pr[i]);
                         hvv[i][i] += c[i];
                         rv[i] += d;
@@ -1213,10 +1253,10 @@ impl LnmpcSolver {
             // λ_k = ∇_χ ℓ_k + A_kᵀ λ_{k+1} (before λ is replaced below).
             let mut lam_k = qx;
             for i in 0..3 {
-                for j in 0..3 {
-                    lam_k[i] += a[j][i] * lam[j];
-                }
+                lam_k[i] += acol[i][0] * lam[0];
+                lam_k[i] += acol[i][1] * lam[1];
             }
+            lam_k[2] += lam[2];
             if newton {
                 // sin, cos of ψ_k by rotation from ψ_{k+1}'s (a small angle; libm otherwise).
                 let psi = x[2];
@@ -1239,135 +1279,230 @@ impl LnmpcSolver {
                 hvv[1][1] += t[4][4];
             }
             lam = lam_k;
-            // Q-function blocks: PA = Pχχ A, M = Pχχ B + Pχp.
+            let (pxx, pxp, ppp, px, pp) = (vf.xx, vf.xp, vf.pp, vf.x, vf.p);
+            // Q-function blocks: PA = Pχχ A, M = Pχχ B + Pχp (A's ψ-row is e₃ᵀ, B's is [0, b2r]).
             let mut pa = [[0.0; 3]; 3];
             let mut m = [[0.0; 2]; 3];
             for i in 0..3 {
                 for j in 0..3 {
-                    pa[i][j] = pxx[i][0] * a[0][j] + pxx[i][1] * a[1][j] + pxx[i][2] * a[2][j];
+                    pa[i][j] = pxx[i][0] * acol[j][0] + pxx[i][1] * acol[j][1];
                 }
-                for j in 0..2 {
-                    m[i][j] =
-                        pxx[i][0] * b[0][j] + pxx[i][1] * b[1][j] + pxx[i][2] * b[2][j] + pxp[i][j];
-                }
+                pa[i][2] += pxx[i][2];
+                m[i][0] = pxx[i][0] * bcol[0][0] + pxx[i][1] * bcol[0][1] + pxp[i][0];
+                m[i][1] =
+                    pxx[i][0] * bcol[1][0] + pxx[i][1] * bcol[1][1] + pxx[i][2] * b2r + pxp[i][1];
             }
-            let mut qxx = hxx;
-            let mut gx = qx;
+            let mut q = StageQ {
+                xx: hxx,
+                vx: hvx,
+                vv: hvv,
+                gx: qx,
+                gv: rv,
+                gp: qp,
+                c,
+            };
+            // Qχχ, Qvv are symmetric: the upper triangles, mirrored.
             for i in 0..3 {
-                for j in 0..3 {
-                    qxx[i][j] += a[0][i] * pa[0][j] + a[1][i] * pa[1][j] + a[2][i] * pa[2][j];
+                for j in i..3 {
+                    let mut t = acol[i][0] * pa[0][j] + acol[i][1] * pa[1][j];
+                    if i == 2 {
+                        t += pa[2][j];
+                    }
+                    q.xx[i][j] += t;
                 }
-                gx[i] += a[0][i] * px[0] + a[1][i] * px[1] + a[2][i] * px[2];
+                for j in 0..i {
+                    q.xx[i][j] = q.xx[j][i];
+                }
+                let mut t = acol[i][0] * px[0] + acol[i][1] * px[1];
+                if i == 2 {
+                    t += px[2];
+                }
+                q.gx[i] += t;
             }
-            let mut qvx = hvx;
-            let mut qvv = hvv;
-            let mut gv = rv;
             for i in 0..2 {
                 for j in 0..3 {
-                    qvx[i][j] += m[0][i] * a[0][j] + m[1][i] * a[1][j] + m[2][i] * a[2][j];
+                    let mut t = m[0][i] * acol[j][0] + m[1][i] * acol[j][1];
+                    if j == 2 {
+                        t += m[2][i];
+                    }
+                    q.vx[i][j] += t;
                 }
-                for j in 0..2 {
-                    qvv[i][j] += b[0][i] * m[0][j]
-                        + b[1][i] * m[1][j]
-                        + b[2][i] * m[2][j]
-                        + pxp[0][i] * b[0][j]
-                        + pxp[1][i] * b[1][j]
-                        + pxp[2][i] * b[2][j]
-                        + ppp[i][j];
+                for j in i..2 {
+                    let mut t = bcol[i][0] * m[0][j] + bcol[i][1] * m[1][j];
+                    if i == 1 {
+                        t += b2r * m[2][j];
+                    }
+                    t += pxp[0][i] * bcol[j][0];
+                    t += pxp[1][i] * bcol[j][1];
+                    if j == 1 {
+                        t += pxp[2][i] * b2r;
+                    }
+                    q.vv[i][j] += t + ppp[i][j];
                 }
-                gv[i] += b[0][i] * px[0] + b[1][i] * px[1] + b[2][i] * px[2] + pp[i];
+                let mut t = bcol[i][0] * px[0] + bcol[i][1] * px[1];
+                if i == 1 {
+                    t += b2r * px[2];
+                }
+                q.gv[i] += t + pp[i];
             }
+            q.vv[1][0] = q.vv[0][1];
             // The fixed part δv = cst + Z w: its effect on the z-linear and v-linear terms.
             let cst = [self.ubar[2 * k] - v[0], self.ubar[2 * k + 1] - v[1]];
-            let mut gp = qp;
             for i in 0..2 {
-                gp[i] -= c[i] * cst[i];
-                gv[i] += qvv[i][0] * cst[0] + qvv[i][1] * cst[1];
+                q.gp[i] -= c[i] * cst[i];
+                q.gv[i] += q.vv[i][0] * cst[0] + q.vv[i][1] * cst[1];
             }
             for j in 0..3 {
-                gx[j] += qvx[0][j] * cst[0] + qvx[1][j] * cst[1];
+                q.gx[j] += q.vx[0][j] * cst[0] + q.vx[1][j] * cst[1];
             }
-            // Reduce onto the free basis: Qwz = Zᵀ[Qvχ, Qvp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv (the
-            // unused columns of Z are zero, so fixed-length loops give zero rows there).
             let fb = self.gn_basis[k];
-            let mut qwz = [[0.0; 5]; 2];
-            let mut qww = [[0.0; 2]; 2];
-            let mut qw = [0.0; 2];
-            for cc in 0..2 {
-                let z = fb.z[cc];
-                for j in 0..3 {
-                    qwz[cc][j] = z[0] * qvx[0][j] + z[1] * qvx[1][j];
-                }
-                qwz[cc][3] = -z[0] * c[0];
-                qwz[cc][4] = -z[1] * c[1];
-                qw[cc] = z[0] * gv[0] + z[1] * gv[1];
-                for c2 in 0..2 {
-                    let z2 = fb.z[c2];
-                    qww[cc][c2] = z[0] * (qvv[0][0] * z2[0] + qvv[0][1] * z2[1])
-                        + z[1] * (qvv[1][0] * z2[0] + qvv[1][1] * z2[1]);
-                }
-            }
-            // K = −Qww⁻¹ Qwz, k = −Qww⁻¹ qw (m ≤ 2: explicit inverse).
-            let mut inv = [[0.0; 2]; 2];
-            match fb.m {
-                1 => {
-                    if !(qww[0][0] > 0.0 && qww[0][0].is_finite()) {
-                        return false;
-                    }
-                    inv[0][0] = 1.0 / qww[0][0];
-                }
-                2 => {
-                    let det = qww[0][0] * qww[1][1] - qww[0][1] * qww[1][0];
-                    if !(det > 0.0 && qww[0][0] > 0.0 && det.is_finite()) {
-                        return false;
-                    }
-                    let id = 1.0 / det;
-                    inv = [
-                        [qww[1][1] * id, -qww[0][1] * id],
-                        [-qww[1][0] * id, qww[0][0] * id],
-                    ];
-                }
-                _ => {}
-            }
-            let mut kg = [[0.0; 5]; 2];
-            let mut kf = [0.0; 2];
-            for cc in 0..2 {
-                for j in 0..5 {
-                    kg[cc][j] = -(inv[cc][0] * qwz[0][j] + inv[cc][1] * qwz[1][j]);
-                }
-                kf[cc] = -(inv[cc][0] * qw[0] + inv[cc][1] * qw[1]);
-            }
+            let solved = match fb.m {
+                0 => q.solve::<0>(&fb),
+                1 => q.solve::<1>(&fb),
+                _ => q.solve::<2>(&fb),
+            };
+            let Some((kg, kf, next)) = solved else {
+                return false;
+            };
             self.gn_gain[k] = kg;
             self.gn_ff[k] = kf;
-            // P_k = Qzz + Qwzᵀ K (Qχp = 0, Qpp = diag(c)), p_k = g_z + Qwzᵀ k (symmetrised).
+            vf = next;
+        }
+        vf.x.iter().all(|v| v.is_finite())
+    }
+}
+
+/// The quadratic value function `½δzᵀPδz + pᵀδz` of the direction subproblem at one stage, on
+/// `z = [χ, v_prev]`: `P = [[xx, xp], [xpᵀ, pp]]`, `p = [x, p]` (`LnmpcSolver::riccati_backward`).
+#[derive(Debug, Clone, Copy)]
+struct ValueFn {
+    xx: [[f64; 3]; 3],
+    xp: [[f64; 2]; 3],
+    pp: [[f64; 2]; 2],
+    x: [f64; 3],
+    p: [f64; 2],
+}
+
+/// The Q-function of one stage of the direction subproblem in `(δχ, δp, δv)` with the fixed part of
+/// `δv` already substituted in the linear terms: `Qχχ = xx`, `Qvχ = vx`, `Qvv = vv`, `Qχp = 0`,
+/// `Qvp = −diag(c)`, `Qpp = diag(c)`; linear terms `gx`, `gp`, `gv`.
+#[derive(Debug, Clone, Copy)]
+struct StageQ {
+    xx: [[f64; 3]; 3],
+    vx: [[f64; 3]; 2],
+    vv: [[f64; 2]; 2],
+    gx: [f64; 3],
+    gv: [f64; 2],
+    gp: [f64; 2],
+    c: [f64; 2],
+}
+
+impl StageQ {
+    /// Minimise over the `M = fb.m` free directions `w` (`δv = cst + Z w`): the gain `K`, feed-forward
+    /// `k` (rows ≥ M zero) and the value function before the stage, `P = Qzz + Qwzᵀ K`,
+    /// `p = g_z + Qwzᵀ k` (symmetrised); None if `Qww` is not positive definite. `M = 2` means both
+    /// inputs free, whose basis is the identity: the reduction is then a copy.
+    #[allow(clippy::needless_range_loop)] // indexed loops read like the matrix algebra
+    fn solve<const M: usize>(&self, fb: &FreeBasis) -> Option<([[f64; 5]; 2], [f64; 2], ValueFn)> {
+        debug_assert!(M == fb.m && (M < 2 || fb.z == [[1.0, 0.0], [0.0, 1.0]]));
+        // Qwz = Zᵀ[Qvχ, Qvp] = [qwx, qwp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv.
+        let mut qwx = [[0.0; 3]; 2];
+        let mut qwp = [[0.0; 2]; 2];
+        let mut qww = [[0.0; 2]; 2];
+        let mut qw = [0.0; 2];
+        if M == 2 {
+            (qwx, qww, qw) = (self.vx, self.vv, self.gv);
+            qwp = [[-self.c[0], 0.0], [0.0, -self.c[1]]];
+        } else if M == 1 {
+            let z = fb.z[0];
+            for j in 0..3 {
+                qwx[0][j] = z[0] * self.vx[0][j] + z[1] * self.vx[1][j];
+            }
+            qwp[0] = [-z[0] * self.c[0], -z[1] * self.c[1]];
+            qw[0] = z[0] * self.gv[0] + z[1] * self.gv[1];
+            qww[0][0] = z[0] * (self.vv[0][0] * z[0] + self.vv[0][1] * z[1])
+                + z[1] * (self.vv[1][0] * z[0] + self.vv[1][1] * z[1]);
+        }
+        // K = −Qww⁻¹ Qwz, k = −Qww⁻¹ qw (M ≤ 2: explicit inverse, symmetric).
+        let mut inv = [[0.0; 2]; 2];
+        match M {
+            1 => {
+                if !(qww[0][0] > 0.0 && qww[0][0].is_finite()) {
+                    return None;
+                }
+                inv[0][0] = 1.0 / qww[0][0];
+            }
+            2 => {
+                let det = qww[0][0] * qww[1][1] - qww[0][1] * qww[0][1];
+                if !(det > 0.0 && qww[0][0] > 0.0 && det.is_finite()) {
+                    return None;
+                }
+                let id = 1.0 / det;
+                let off = -qww[0][1] * id;
+                inv = [[qww[1][1] * id, off], [off, qww[0][0] * id]];
+            }
+            _ => {}
+        }
+        let mut kg = [[0.0; 5]; 2];
+        let mut kf = [0.0; 2];
+        for cc in 0..M {
+            for j in 0..3 {
+                let mut t = inv[cc][0] * qwx[0][j];
+                for c2 in 1..M {
+                    t += inv[cc][c2] * qwx[c2][j];
+                }
+                kg[cc][j] = -t;
+            }
+            for j in 0..2 {
+                let mut t = inv[cc][0] * qwp[0][j];
+                for c2 in 1..M {
+                    t += inv[cc][c2] * qwp[c2][j];
+                }
+                kg[cc][3 + j] = -t;
+            }
+            let mut t = inv[cc][0] * qw[0];
+            for c2 in 1..M {
+                t += inv[cc][c2] * qw[c2];
+            }
+            kf[cc] = -t;
+        }
+        // P = Qzz + Qwzᵀ K (Qχp = 0, Qpp = diag(c)), p = g_z + Qwzᵀ k; the symmetric blocks by their
+        // upper triangles.
+        let mut v = ValueFn {
+            xx: self.xx,
+            xp: [[0.0; 2]; 3],
+            pp: [[0.0; 2]; 2],
+            x: self.gx,
+            p: self.gp,
+        };
+        for cc in 0..M {
+            let (r, kr) = (qwx[cc], kg[cc]);
             for i in 0..3 {
-                for j in 0..3 {
-                    pxx[i][j] = qxx[i][j] + qwz[0][i] * kg[0][j] + qwz[1][i] * kg[1][j];
+                for j in i..3 {
+                    v.xx[i][j] += r[i] * kr[j];
                 }
                 for j in 0..2 {
-                    pxp[i][j] = qwz[0][i] * kg[0][3 + j] + qwz[1][i] * kg[1][3 + j];
+                    v.xp[i][j] += r[i] * kr[3 + j];
                 }
-                px[i] = gx[i] + qwz[0][i] * kf[0] + qwz[1][i] * kf[1];
+                v.x[i] += r[i] * kf[cc];
             }
             for i in 0..2 {
-                for j in 0..2 {
-                    ppp[i][j] = qwz[0][3 + i] * kg[0][3 + j] + qwz[1][3 + i] * kg[1][3 + j];
+                for j in i..2 {
+                    v.pp[i][j] += qwp[cc][i] * kr[3 + j];
                 }
-                ppp[i][i] += c[i];
-                pp[i] = gp[i] + qwz[0][3 + i] * kf[0] + qwz[1][3 + i] * kf[1];
+                v.p[i] += qwp[cc][i] * kf[cc];
             }
-            for i in 0..3 {
-                for j in 0..i {
-                    let s = 0.5 * (pxx[i][j] + pxx[j][i]);
-                    pxx[i][j] = s;
-                    pxx[j][i] = s;
-                }
-            }
-            let s = 0.5 * (ppp[0][1] + ppp[1][0]);
-            ppp[0][1] = s;
-            ppp[1][0] = s;
         }
-        px.iter().all(|v| v.is_finite())
+        for i in 0..2 {
+            v.pp[i][i] += self.c[i];
+        }
+        for i in 1..3 {
+            for j in 0..i {
+                v.xx[i][j] = v.xx[j][i];
+            }
+        }
+        v.pp[1][0] = v.pp[0][1];
+        Some((kg, kf, v))
     }
 }
 
@@ -1377,25 +1512,18 @@ impl LnmpcSolver {
 #[inline]
 fn propagate_tangent(s: &[f64; 15], dz: [f64; 5], dv: [f64; 2]) -> [f64; 5] {
     let mut nz = [0.0; 5];
-    for (i, nzi) in nz.iter_mut().enumerate().take(3) {
+    for (i, nzi) in nz.iter_mut().enumerate().take(2) {
         *nzi = s[5 * i] * dz[0]
             + s[5 * i + 1] * dz[1]
             + s[5 * i + 2] * dz[2]
             + s[5 * i + 3] * dv[0]
             + s[5 * i + 4] * dv[1];
     }
+    // The ψ-row is [0, 0, 1, 0, −δ] (`stage_map_sens`).
+    nz[2] = dz[2] + s[14] * dv[1];
     nz[3] = dv[0];
     nz[4] = dv[1];
     nz
-}
-
-/// `(sin d, cos d)` for `|d| ≤ 1/8` by their Taylor series (error < 1e-13 there).
-#[inline]
-fn small_angle_sin_cos(d: f64) -> (f64, f64) {
-    let d2 = d * d;
-    let s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-    let c = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
-    (s, c)
 }
 
 /// Whether [`project_stage0`] of `v` onto `box ∩ {a·w ≤ b}`, when it lies on the line `a·w = b`,
@@ -1420,7 +1548,8 @@ fn clamped_to_a_vertex(v: [f64; 2], a: [f64; 2], b: f64, bx: &InputBox) -> bool 
 /// f₃ = ψ̇_d − r                    g₃ = 0
 /// ```
 ///
-/// and their non-zero second derivatives written out below (λ₃ drops out: f₃, g₃ are affine); `(s, c)`
+/// and their non-zero second derivatives written out below, collected on `c λ₁ + s λ₂` and
+/// `s λ₁ − c λ₂` (λ₃ drops out: f₃, g₃ are affine); `(s, c)`
 /// are `sin ψ_e`, `cos ψ_e`. The `O(h³)` rest is checked against central differences of the exact RK4
 /// sensitivities in the tests.
 #[inline]
@@ -1434,19 +1563,19 @@ fn stage_lagrangian_hessian(
     lam: &[f64; 3],
 ) -> [[f64; 5]; 5] {
     let (x, y) = (chi[0], chi[1]);
-    let (u, r, w) = (v[0], v[1], psid_dot);
+    let (r, w) = (v[1], psid_dot);
     let (ud, ex) = (p.ud, p.ex);
     let (l1, l2) = (lam[0], lam[1]);
-    let h2 = 0.5 * h * h;
-    let _ = u;
+    let hh = h * h;
+    // The adjoint's x, y part in the heading's frame: every ψ-term is a multiple of one of these.
+    let (lc, ls) = (c * l1 + s * l2, s * l1 - c * l2);
     // Indices: 0 x, 1 y, 2 ψ, 3 u, 4 r.
-    let psipsi = h * (-ud * c * l1 - ud * s * l2)
-        + h2 * (l1 * (-2.0 * ud * r * s + ud * w * s) + l2 * (2.0 * ud * r * c - ud * w * c));
-    let yr = h * l1 + h2 * l2 * (-2.0 * r);
-    let xr = -h * l2 + h2 * l1 * (-2.0 * r);
-    let psir = h2 * (l1 * 2.0 * ud * c + l2 * 2.0 * ud * s);
-    let ur = h2 * l2;
-    let rr = h2 * (l1 * (-2.0 * x - 2.0 * ex) + l2 * (-2.0 * y));
+    let psipsi = ud * (0.5 * hh * (w - 2.0 * r) * ls - h * lc);
+    let yr = h * l1 - hh * r * l2;
+    let xr = -h * l2 - hh * r * l1;
+    let psir = hh * ud * lc;
+    let ur = 0.5 * hh * l2;
+    let rr = -hh * (l1 * (x + ex) + l2 * y);
     let mut t = [[0.0; 5]; 5];
     t[2][2] = psipsi;
     t[1][4] = yr;
@@ -1466,16 +1595,15 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-#[inline]
-fn inf_norm(a: &[f64]) -> f64 {
-    a.iter().fold(0.0, |m, v| m.max(v.abs()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::Rng;
     use nalgebra::{DMatrix, DVector};
+
+    fn inf_norm(a: &[f64]) -> f64 {
+        a.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
 
     #[test]
     fn gauss_newton_direction_matches_a_dense_solve() {
@@ -1798,6 +1926,369 @@ mod tests {
                 exact.norm()
             );
         }
+    }
+
+    /// The Riccati recursion as it was before the structure of the sensitivities and of the free
+    /// basis was used (every product of the dense 3×5 `[A | B]` and of `Z` formed): the reference of
+    /// `structured_recursion_is_the_dense_one`.
+    #[allow(clippy::needless_range_loop)] // indexed loops read like the matrix algebra
+    fn riccati_backward_dense(this: &mut LnmpcSolver, prob: &OcpProblem<'_>, newton: bool) -> bool {
+        let n = this.obj.n;
+        let o = this.obj;
+        let p = &prob.params;
+        let h = o.dt;
+        let inc_on = o.inc != [0.0; 2];
+        let xn = this.states[n];
+        let mut pxx = [[0.0; 3]; 3];
+        let mut pxp = [[0.0; 2]; 3];
+        let mut ppp = [[0.0; 2]; 2];
+        let mut px = [0.0; 3];
+        let mut pp = [0.0; 2];
+        for i in 0..3 {
+            pxx[i][i] = 2.0 * o.p[i];
+            px[i] = 2.0 * o.p[i] * xn[i];
+        }
+        // Adjoint λ_{k+1} of the rollout at u (as in `Objective::cost_grad`).
+        let mut lam = px;
+        // (ψ_{k+1}, sin ψ_{k+1}, cos ψ_{k+1}) for the Newton term.
+        let mut heading: Option<(f64, f64, f64)> = None;
+        for k in (0..n).rev() {
+            let s = &this.sens[k];
+            let a = [
+                [s[0], s[1], s[2]],
+                [s[5], s[6], s[7]],
+                [s[10], s[11], s[12]],
+            ];
+            let b = [[s[3], s[4]], [s[8], s[9]], [s[13], s[14]]];
+            let x = this.states[k];
+            let v = [this.u[2 * k], this.u[2 * k + 1]];
+            let vr = o.vref(prob.psid_dot[k], p);
+            // Stage model: ½[δχ; δp; δv]ᵀ H [·] + [qχ; qp; r]ᵀ[·] with Hpp = diag(c), Hvp = −diag(c).
+            let mut hxx = [[0.0; 3]; 3];
+            let mut hvx = [[0.0; 3]; 2];
+            let mut hvv = [[0.0; 2]; 2];
+            let mut qx = [0.0; 3];
+            let mut rv = [0.0; 2];
+            let mut c = [0.0; 2];
+            let mut qp = [0.0; 2];
+            for i in 0..3 {
+                hxx[i][i] = 2.0 * h * o.q[i];
+                qx[i] = 2.0 * h * o.q[i] * x[i];
+            }
+            for i in 0..2 {
+                hvv[i][i] = 2.0 * h * o.r[i];
+                rv[i] = 2.0 * h * o.r[i] * (v[i] - vr[i]);
+            }
+            if inc_on {
+                // Input rate v − p with p = v_{k−1}, where that input exists.
+                let before = if k >= 1 {
+                    Some([this.u[2 * k - 2], this.u[2 * k - 1]])
+                } else {
+                    prob.prev_inputs.first().copied()
+                };
+                if let Some(pr) = before {
+                    for i in 0..2 {
+                        c[i] = 2.0 * o.inc[i] / h;
+                        let d = c[i] * (v[i] - pr[i]);
+                        hvv[i][i] += c[i];
+                        rv[i] += d;
+                        qp[i] = -d;
+                    }
+                }
+            }
+            if k >= 1 && o.clf == ClfMode::All {
+                let (g, dg) = o.clf_g(&x, v, p);
+                if g > 0.0 {
+                    let cc = 2.0 * h * o.rho;
+                    for i in 0..3 {
+                        qx[i] += cc * g * dg[i];
+                        for j in 0..3 {
+                            hxx[i][j] += cc * dg[i] * dg[j];
+                        }
+                    }
+                    for i in 0..2 {
+                        rv[i] += cc * g * dg[3 + i];
+                        for j in 0..2 {
+                            hvv[i][j] += cc * dg[3 + i] * dg[3 + j];
+                        }
+                        for j in 0..3 {
+                            hvx[i][j] += cc * dg[3 + i] * dg[j];
+                        }
+                    }
+                }
+            }
+            // λ_k = ∇_χ ℓ_k + A_kᵀ λ_{k+1} (before λ is replaced below).
+            let mut lam_k = qx;
+            for i in 0..3 {
+                for j in 0..3 {
+                    lam_k[i] += a[j][i] * lam[j];
+                }
+            }
+            if newton {
+                // sin, cos of ψ_k by rotation from ψ_{k+1}'s (a small angle; libm otherwise).
+                let psi = x[2];
+                let sc = match heading {
+                    Some((pn, sn, cn)) if (psi - pn).abs() <= 0.125 => {
+                        let (sd, cd) = small_angle_sin_cos(psi - pn);
+                        (sn * cd + cn * sd, cn * cd - sn * sd)
+                    }
+                    _ => psi.sin_cos(),
+                };
+                heading = Some((psi, sc.0, sc.1));
+                let t = stage_lagrangian_hessian(&x, sc, v, prob.psid_dot[k], h, p, &lam);
+                // Its non-zero entries (`stage_lagrangian_hessian`): ψψ, and r with x, y, ψ, u, r.
+                hxx[2][2] += t[2][2];
+                hvx[1][0] += t[4][0];
+                hvx[1][1] += t[4][1];
+                hvx[1][2] += t[4][2];
+                hvv[0][1] += t[3][4];
+                hvv[1][0] += t[4][3];
+                hvv[1][1] += t[4][4];
+            }
+            lam = lam_k;
+            // Q-function blocks: PA = Pχχ A, M = Pχχ B + Pχp.
+            let mut pa = [[0.0; 3]; 3];
+            let mut m = [[0.0; 2]; 3];
+            for i in 0..3 {
+                for j in 0..3 {
+                    pa[i][j] = pxx[i][0] * a[0][j] + pxx[i][1] * a[1][j] + pxx[i][2] * a[2][j];
+                }
+                for j in 0..2 {
+                    m[i][j] =
+                        pxx[i][0] * b[0][j] + pxx[i][1] * b[1][j] + pxx[i][2] * b[2][j] + pxp[i][j];
+                }
+            }
+            let mut qxx = hxx;
+            let mut gx = qx;
+            for i in 0..3 {
+                for j in 0..3 {
+                    qxx[i][j] += a[0][i] * pa[0][j] + a[1][i] * pa[1][j] + a[2][i] * pa[2][j];
+                }
+                gx[i] += a[0][i] * px[0] + a[1][i] * px[1] + a[2][i] * px[2];
+            }
+            let mut qvx = hvx;
+            let mut qvv = hvv;
+            let mut gv = rv;
+            for i in 0..2 {
+                for j in 0..3 {
+                    qvx[i][j] += m[0][i] * a[0][j] + m[1][i] * a[1][j] + m[2][i] * a[2][j];
+                }
+                for j in 0..2 {
+                    qvv[i][j] += b[0][i] * m[0][j]
+                        + b[1][i] * m[1][j]
+                        + b[2][i] * m[2][j]
+                        + pxp[0][i] * b[0][j]
+                        + pxp[1][i] * b[1][j]
+                        + pxp[2][i] * b[2][j]
+                        + ppp[i][j];
+                }
+                gv[i] += b[0][i] * px[0] + b[1][i] * px[1] + b[2][i] * px[2] + pp[i];
+            }
+            // The fixed part δv = cst + Z w: its effect on the z-linear and v-linear terms.
+            let cst = [this.ubar[2 * k] - v[0], this.ubar[2 * k + 1] - v[1]];
+            let mut gp = qp;
+            for i in 0..2 {
+                gp[i] -= c[i] * cst[i];
+                gv[i] += qvv[i][0] * cst[0] + qvv[i][1] * cst[1];
+            }
+            for j in 0..3 {
+                gx[j] += qvx[0][j] * cst[0] + qvx[1][j] * cst[1];
+            }
+            // Reduce onto the free basis: Qwz = Zᵀ[Qvχ, Qvp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv (the
+            // unused columns of Z are zero, so fixed-length loops give zero rows there).
+            let fb = this.gn_basis[k];
+            let mut qwz = [[0.0; 5]; 2];
+            let mut qww = [[0.0; 2]; 2];
+            let mut qw = [0.0; 2];
+            for cc in 0..2 {
+                let z = fb.z[cc];
+                for j in 0..3 {
+                    qwz[cc][j] = z[0] * qvx[0][j] + z[1] * qvx[1][j];
+                }
+                qwz[cc][3] = -z[0] * c[0];
+                qwz[cc][4] = -z[1] * c[1];
+                qw[cc] = z[0] * gv[0] + z[1] * gv[1];
+                for c2 in 0..2 {
+                    let z2 = fb.z[c2];
+                    qww[cc][c2] = z[0] * (qvv[0][0] * z2[0] + qvv[0][1] * z2[1])
+                        + z[1] * (qvv[1][0] * z2[0] + qvv[1][1] * z2[1]);
+                }
+            }
+            // K = −Qww⁻¹ Qwz, k = −Qww⁻¹ qw (m ≤ 2: explicit inverse).
+            let mut inv = [[0.0; 2]; 2];
+            match fb.m {
+                1 => {
+                    if !(qww[0][0] > 0.0 && qww[0][0].is_finite()) {
+                        return false;
+                    }
+                    inv[0][0] = 1.0 / qww[0][0];
+                }
+                2 => {
+                    let det = qww[0][0] * qww[1][1] - qww[0][1] * qww[1][0];
+                    if !(det > 0.0 && qww[0][0] > 0.0 && det.is_finite()) {
+                        return false;
+                    }
+                    let id = 1.0 / det;
+                    inv = [
+                        [qww[1][1] * id, -qww[0][1] * id],
+                        [-qww[1][0] * id, qww[0][0] * id],
+                    ];
+                }
+                _ => {}
+            }
+            let mut kg = [[0.0; 5]; 2];
+            let mut kf = [0.0; 2];
+            for cc in 0..2 {
+                for j in 0..5 {
+                    kg[cc][j] = -(inv[cc][0] * qwz[0][j] + inv[cc][1] * qwz[1][j]);
+                }
+                kf[cc] = -(inv[cc][0] * qw[0] + inv[cc][1] * qw[1]);
+            }
+            this.gn_gain[k] = kg;
+            this.gn_ff[k] = kf;
+            // P_k = Qzz + Qwzᵀ K (Qχp = 0, Qpp = diag(c)), p_k = g_z + Qwzᵀ k (symmetrised).
+            for i in 0..3 {
+                for j in 0..3 {
+                    pxx[i][j] = qxx[i][j] + qwz[0][i] * kg[0][j] + qwz[1][i] * kg[1][j];
+                }
+                for j in 0..2 {
+                    pxp[i][j] = qwz[0][i] * kg[0][3 + j] + qwz[1][i] * kg[1][3 + j];
+                }
+                px[i] = gx[i] + qwz[0][i] * kf[0] + qwz[1][i] * kf[1];
+            }
+            for i in 0..2 {
+                for j in 0..2 {
+                    ppp[i][j] = qwz[0][3 + i] * kg[0][3 + j] + qwz[1][3 + i] * kg[1][3 + j];
+                }
+                ppp[i][i] += c[i];
+                pp[i] = gp[i] + qwz[0][3 + i] * kf[0] + qwz[1][3 + i] * kf[1];
+            }
+            for i in 0..3 {
+                for j in 0..i {
+                    let s = 0.5 * (pxx[i][j] + pxx[j][i]);
+                    pxx[i][j] = s;
+                    pxx[j][i] = s;
+                }
+            }
+            let s = 0.5 * (ppp[0][1] + ppp[1][0]);
+            ppp[0][1] = s;
+            ppp[1][0] = s;
+        }
+        px.iter().all(|v| v.is_finite())
+    }
+
+    #[test]
+    fn structured_recursion_is_the_dense_one() {
+        // Random linearisation points (inputs in and on the box, so the sensitivities are the RK4
+        // map's own), random free bases of every kind (none, one unit vector, a unit line direction
+        // at stage 0, both inputs), with and without the Newton term, the input-rate term (with and
+        // without an applied input) and the softened CLF: gains, feed-forwards and the value
+        // function's finiteness must be those of the dense recursion (to rounding; the structured
+        // one sums the same products in the same order, so in practice bit for bit).
+        let n = 12;
+        let settings = [
+            LnmpcSettings {
+                horizon_steps: n,
+                ..LnmpcSettings::default()
+            },
+            LnmpcSettings {
+                horizon_steps: n,
+                clf: ClfMode::All,
+                terminal_diag: Some([1.0, 2.0, 3.0]),
+                ..LnmpcSettings::default()
+            },
+            LnmpcSettings {
+                horizon_steps: n,
+                ..LnmpcSettings::paper()
+            },
+        ];
+        let mut rng = Rng::new(17);
+        let mut worst = 0.0f64;
+        for (case, s) in settings.iter().enumerate() {
+            for trial in 0..40 {
+                let prev = [[rng.uniform_in(0.0, 1.0), rng.uniform_in(-0.2, 0.2)]];
+                let prev: &[[f64; 2]] = if trial % 3 == 0 { &[] } else { &prev };
+                let psid: Vec<f64> = (0..n).map(|_| rng.uniform_in(-0.05, 0.05)).collect();
+                let prob = OcpProblem {
+                    chi0: [
+                        rng.uniform_in(-8.0, 8.0),
+                        rng.uniform_in(-8.0, 8.0),
+                        rng.uniform_in(-1.5, 1.5),
+                    ],
+                    psid_dot: &psid,
+                    params: OcpParams::default(),
+                    prev_inputs: prev,
+                };
+                let mut solver = LnmpcSolver::new(s.clone()).unwrap();
+                let bx = prob.params.input_box;
+                for k in 0..n {
+                    solver.u[2 * k] = rng.uniform_in(bx.u_min, bx.u_max);
+                    solver.u[2 * k + 1] = rng.uniform_in(bx.r_min, bx.r_max);
+                    solver.ubar[2 * k] = rng.uniform_in(bx.u_min, bx.u_max);
+                    solver.ubar[2 * k + 1] = rng.uniform_in(bx.r_min, bx.r_max);
+                    let kind = (rng.uniform_in(0.0, 5.0) as usize).min(4);
+                    let mut fb = FreeBasis::default();
+                    match kind {
+                        0 => {}
+                        1 => {
+                            fb.m = 1;
+                            fb.z[0] = [1.0, 0.0];
+                        }
+                        2 => {
+                            fb.m = 1;
+                            fb.z[0] = [0.0, 1.0];
+                        }
+                        3 if k == 0 => {
+                            let t: f64 = rng.uniform_in(-3.0, 3.0);
+                            fb.m = 1;
+                            fb.z[0] = [t.cos(), t.sin()];
+                        }
+                        _ => {
+                            fb.m = 2;
+                            fb.z = [[1.0, 0.0], [0.0, 1.0]];
+                        }
+                    }
+                    solver.gn_basis[k] = fb;
+                }
+                let obj = solver.obj;
+                obj.cost_grad(
+                    &solver.u,
+                    &prob,
+                    &mut solver.states,
+                    &mut solver.sens,
+                    &mut solver.grad,
+                );
+                for newton in [false, true] {
+                    let ok_dense = riccati_backward_dense(&mut solver, &prob, newton);
+                    let (kd, fd) = (solver.gn_gain.clone(), solver.gn_ff.clone());
+                    let ok = solver.riccati_backward(&prob, newton);
+                    assert_eq!(ok, ok_dense, "case {case} trial {trial} newton {newton}");
+                    if !ok {
+                        continue;
+                    }
+                    for k in 0..n {
+                        let m = solver.gn_basis[k].m;
+                        for c in 0..m {
+                            let pairs = (0..5)
+                                .map(|j| (solver.gn_gain[k][c][j], kd[k][c][j]))
+                                .chain([(solver.gn_ff[k][c], fd[k][c])]);
+                            for (a, b) in pairs {
+                                let e = (a - b).abs() / (1.0 + b.abs());
+                                if a != b && std::env::var("DBG").is_ok() {
+                                    eprintln!("DBG case {case} trial {trial} newton {newton} k {k} c {c} m {m} {a:e} {b:e}");
+                                }
+                                worst = worst.max(e);
+                                assert!(
+                                    e <= 1e-10,
+                                    "case {case} trial {trial} newton {newton} stage {k}: {a} vs {b}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("structured vs dense recursion: worst relative difference {worst:e}");
     }
 
     #[test]
