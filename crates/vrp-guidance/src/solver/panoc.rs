@@ -1346,24 +1346,32 @@ impl LnmpcSolver {
                 q.gv[i] += t + pp[i];
             }
             q.vv[1][0] = q.vv[0][1];
-            // The fixed part δv = cst + Z w: its effect on the z-linear and v-linear terms.
+            // The fixed part δv = cst + Z w: its effect on the z-linear and v-linear terms. With both
+            // inputs free (Z = I) minimising over w is minimising over δv itself: the gains and the
+            // value function do not depend on cst, and the feed-forward on w is that on δv less cst.
             let cst = [self.ubar[2 * k] - v[0], self.ubar[2 * k + 1] - v[1]];
-            for i in 0..2 {
-                q.gp[i] -= c[i] * cst[i];
-                q.gv[i] += q.vv[i][0] * cst[0] + q.vv[i][1] * cst[1];
-            }
-            for j in 0..3 {
-                q.gx[j] += q.vx[0][j] * cst[0] + q.vx[1][j] * cst[1];
-            }
             let fb = self.gn_basis[k];
+            if fb.m < 2 {
+                for i in 0..2 {
+                    q.gp[i] -= c[i] * cst[i];
+                    q.gv[i] += q.vv[i][0] * cst[0] + q.vv[i][1] * cst[1];
+                }
+                for j in 0..3 {
+                    q.gx[j] += q.vx[0][j] * cst[0] + q.vx[1][j] * cst[1];
+                }
+            }
             let solved = match fb.m {
                 0 => q.solve::<0>(&fb),
                 1 => q.solve::<1>(&fb),
                 _ => q.solve::<2>(&fb),
             };
-            let Some((kg, kf, next)) = solved else {
+            let Some((kg, mut kf, next)) = solved else {
                 return false;
             };
+            if fb.m == 2 {
+                kf[0] -= cst[0];
+                kf[1] -= cst[1];
+            }
             self.gn_gain[k] = kg;
             self.gn_ff[k] = kf;
             vf = next;
