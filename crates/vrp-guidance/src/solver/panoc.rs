@@ -1118,8 +1118,8 @@ impl LnmpcSolver {
         //    term of the dynamics (Newton) unless that makes a stage's reduced Hessian indefinite,
         //    then the plain Gauss–Newton model.
         // Newton first; the Gauss–Newton model only if that fails (order matters: both fill the gains).
-        let newton_ok = newton && self.riccati_backward(prob, true);
-        if !newton_ok && !self.riccati_backward(prob, false) {
+        let newton_ok = newton && self.riccati_backward::<true>(prob);
+        if !newton_ok && !self.riccati_backward::<false>(prob) {
             return false;
         }
         // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
@@ -1153,14 +1153,14 @@ impl LnmpcSolver {
     /// order of the dense form, so the result is the dense form's to the last bit (test
     /// `structured_recursion_is_the_dense_one`).
     ///
-    /// With `newton` the stage Hessian also has the second-order term of the dynamics,
+    /// With `NEWTON` the stage Hessian also has the second-order term of the dynamics,
     /// `Σ_i λ_{k+1,i} ∇²F_{k,i}` (λ the adjoint of the rollout at `u`), from the Taylor expansion of
     /// the RK4 map to second order in δ, `F = χ + δ f + δ²/2 f_χ f + O(δ³)` (`stage_lagrangian_hessian`):
     /// the Gauss–Newton model drops exactly this term, which is what makes it converge only linearly
     /// far from the path (large λ, bilinear `r·x_e`, `r·y_e`). Fills `gn_gain`, `gn_ff`; false if a
     /// stage's reduced Hessian is not positive definite or a value is not finite.
     #[allow(clippy::needless_range_loop)] // indexed loops read like the matrix algebra
-    fn riccati_backward(&mut self, prob: &OcpProblem<'_>, newton: bool) -> bool {
+    fn riccati_backward<const NEWTON: bool>(&mut self, prob: &OcpProblem<'_>) -> bool {
         let n = self.obj.n;
         let o = self.obj;
         let p = &prob.params;
@@ -1182,7 +1182,7 @@ impl LnmpcSolver {
             vf.xx[i][i] = 2.0 * o.p[i];
             vf.x[i] = 2.0 * o.p[i] * xn[i];
         }
-        // Adjoint λ_{k+1} of the rollout at u (as in `Objective::cost_grad`).
+        // Adjoint λ_{k+1} of the rollout at u (as in `Objective::cost_grad`), for the Newton term.
         let mut lam = vf.x;
         // (ψ_{k+1}, sin ψ_{k+1}, cos ψ_{k+1}) for the Newton term.
         let mut heading: Option<(f64, f64, f64)> = None;
@@ -1250,14 +1250,7 @@ impl LnmpcSolver {
                     }
                 }
             }
-            // λ_k = ∇_χ ℓ_k + A_kᵀ λ_{k+1} (before λ is replaced below).
-            let mut lam_k = qx;
-            for i in 0..3 {
-                lam_k[i] += acol[i][0] * lam[0];
-                lam_k[i] += acol[i][1] * lam[1];
-            }
-            lam_k[2] += lam[2];
-            if newton {
+            if NEWTON {
                 // sin, cos of ψ_k by rotation from ψ_{k+1}'s (a small angle; libm otherwise).
                 let psi = x[2];
                 let sc = match heading {
@@ -1277,8 +1270,15 @@ impl LnmpcSolver {
                 hvv[0][1] += t[3][4];
                 hvv[1][0] += t[4][3];
                 hvv[1][1] += t[4][4];
+                // λ_k = ∇_χ ℓ_k + A_kᵀ λ_{k+1} for the stage before.
+                let mut lam_k = qx;
+                for i in 0..3 {
+                    lam_k[i] += acol[i][0] * lam[0];
+                    lam_k[i] += acol[i][1] * lam[1];
+                }
+                lam_k[2] += lam[2];
+                lam = lam_k;
             }
-            lam = lam_k;
             let (pxx, pxp, ppp, px, pp) = (vf.xx, vf.xp, vf.pp, vf.x, vf.p);
             // Q-function blocks: PA = Pχχ A, M = Pχχ B + Pχp (A's ψ-row is e₃ᵀ, B's is [0, b2r]).
             let mut pa = [[0.0; 3]; 3];
@@ -1411,6 +1411,7 @@ impl StageQ {
     /// `p = g_z + Qwzᵀ k` (symmetrised); None if `Qww` is not positive definite. `M = 2` means both
     /// inputs free, whose basis is the identity: the reduction is then a copy.
     #[allow(clippy::needless_range_loop)] // indexed loops read like the matrix algebra
+    #[inline(always)] // one call per stage otherwise (measured: 10 % more instructions)
     fn solve<const M: usize>(&self, fb: &FreeBasis) -> Option<([[f64; 5]; 2], [f64; 2], ValueFn)> {
         debug_assert!(M == fb.m && (M < 2 || fb.z == [[1.0, 0.0], [0.0, 1.0]]));
         // Qwz = Zᵀ[Qvχ, Qvp] = [qwx, qwp], Qww = Zᵀ Qvv Z, qw = Zᵀ gv.
@@ -1420,7 +1421,6 @@ impl StageQ {
         let mut qw = [0.0; 2];
         if M == 2 {
             (qwx, qww, qw) = (self.vx, self.vv, self.gv);
-            qwp = [[-self.c[0], 0.0], [0.0, -self.c[1]]];
         } else if M == 1 {
             let z = fb.z[0];
             for j in 0..3 {
@@ -1462,11 +1462,12 @@ impl StageQ {
                 kg[cc][j] = -t;
             }
             for j in 0..2 {
-                let mut t = inv[cc][0] * qwp[0][j];
-                for c2 in 1..M {
-                    t += inv[cc][c2] * qwp[c2][j];
-                }
-                kg[cc][3 + j] = -t;
+                // With Z = I, Qwp = −diag(c): −(Qww⁻¹ Qwp)_{cj} = (Qww⁻¹)_{cj} c_j.
+                kg[cc][3 + j] = if M == 2 {
+                    inv[cc][j] * self.c[j]
+                } else {
+                    -(inv[cc][0] * qwp[0][j])
+                };
             }
             let mut t = inv[cc][0] * qw[0];
             for c2 in 1..M {
@@ -1475,7 +1476,8 @@ impl StageQ {
             kf[cc] = -t;
         }
         // P = Qzz + Qwzᵀ K (Qχp = 0, Qpp = diag(c)), p = g_z + Qwzᵀ k; the symmetric blocks by their
-        // upper triangles.
+        // upper triangles. With Z = I the p-blocks simplify (Qwxᵀ Kp = Kχᵀ Qwp, Qww⁻¹ symmetric):
+        // Pχp = −Kχᵀ diag(c), Ppp = diag(c) − diag(c) Kp, pp = gp − c ⊙ k.
         let mut v = ValueFn {
             xx: self.xx,
             xp: [[0.0; 2]; 3],
@@ -1489,16 +1491,33 @@ impl StageQ {
                 for j in i..3 {
                     v.xx[i][j] += r[i] * kr[j];
                 }
-                for j in 0..2 {
-                    v.xp[i][j] += r[i] * kr[3 + j];
+                if M < 2 {
+                    for j in 0..2 {
+                        v.xp[i][j] += r[i] * kr[3 + j];
+                    }
                 }
                 v.x[i] += r[i] * kf[cc];
             }
+            if M < 2 {
+                for i in 0..2 {
+                    for j in i..2 {
+                        v.pp[i][j] += qwp[cc][i] * kr[3 + j];
+                    }
+                    v.p[i] += qwp[cc][i] * kf[cc];
+                }
+            }
+        }
+        if M == 2 {
+            for i in 0..3 {
+                for j in 0..2 {
+                    v.xp[i][j] = -kg[j][i] * self.c[j];
+                }
+            }
             for i in 0..2 {
                 for j in i..2 {
-                    v.pp[i][j] += qwp[cc][i] * kr[3 + j];
+                    v.pp[i][j] = -self.c[i] * kg[i][3 + j];
                 }
-                v.p[i] += qwp[cc][i] * kf[cc];
+                v.p[i] -= self.c[i] * kf[i];
             }
         }
         for i in 0..2 {
@@ -2269,7 +2288,11 @@ mod tests {
                 for newton in [false, true] {
                     let ok_dense = riccati_backward_dense(&mut solver, &prob, newton);
                     let (kd, fd) = (solver.gn_gain.clone(), solver.gn_ff.clone());
-                    let ok = solver.riccati_backward(&prob, newton);
+                    let ok = if newton {
+                        solver.riccati_backward::<true>(&prob)
+                    } else {
+                        solver.riccati_backward::<false>(&prob)
+                    };
                     assert_eq!(ok, ok_dense, "case {case} trial {trial} newton {newton}");
                     if !ok {
                         continue;
