@@ -143,7 +143,8 @@ struct StageAngles {
     c1: f64,
 }
 
-/// `(sin x, cos x)` for the small angle of [`StageAngles`]: Taylor polynomials for `|x| ≤ 1/8`, else
+/// `(sin x, cos x)` for the small angle of [`StageAngles`] (and of the Newton term's rotation from
+/// one stage's heading to the next in `panoc`): Taylor polynomials for `|x| ≤ 1/8`, else
 /// `f64::sin_cos`.
 ///
 /// On the solver's problems `|x| = δ|ψ̇_d − r|/2` is ≈ 0.01 (δ = 0.1 s, `|r| ≤ 0.2` rad/s), and

@@ -328,14 +328,20 @@ impl LnmpcSolver {
         self.obj.cost(&self.u_new, prob, &mut self.states)
     }
 
-    fn project(&self, v: &mut [f64], prob: &OcpProblem<'_>, half: ([f64; 2], f64)) {
-        let (bx, bx0) = (&prob.params.input_box, self.obj.stage0_box(prob));
-        let w0 = if self.obj.clf == ClfMode::Off {
+    /// Π onto stage 0's feasible set: its box `bx0` ∩ the CLF half-plane `half` (the box alone with
+    /// `clf = off`).
+    fn project_first(&self, v: [f64; 2], bx0: &InputBox, half: ([f64; 2], f64)) -> [f64; 2] {
+        if self.obj.clf == ClfMode::Off {
             let (a, b) = bx0.clip(v[0], v[1]);
             [a, b]
         } else {
-            project_stage0([v[0], v[1]], half.0, half.1, &bx0)
-        };
+            project_stage0(v, half.0, half.1, bx0)
+        }
+    }
+
+    fn project(&self, v: &mut [f64], prob: &OcpProblem<'_>, half: ([f64; 2], f64)) {
+        let (bx, bx0) = (&prob.params.input_box, self.obj.stage0_box(prob));
+        let w0 = self.project_first([v[0], v[1]], &bx0, half);
         v[0] = w0[0];
         v[1] = w0[1];
         for k in 1..self.obj.n {
@@ -838,7 +844,7 @@ impl LnmpcSolver {
             if over_budget() {
                 return (SolverStatus::TimeOut, it, res, Some(f_bar));
             }
-            let gn_step = use_gn && self.gn_direction(prob, half, gamma);
+            let gn_step = use_gn && self.gn_direction(prob, half, gamma).is_some();
             if use_gn {
                 self.work.gn_directions += 1;
             }
@@ -846,17 +852,12 @@ impl LnmpcSolver {
                 self.lbfgs_direction();
                 self.work.lbfgs_directions += 1;
             } else {
-                // The step to Π(u + d): inputs the Gauss–Newton step would push through a bound
-                // stop on it (still a PANOC direction; fewer cut-backs where the active set changes).
-                let mut t = std::mem::take(&mut self.u_new);
-                for ((ti, ui), di) in t.iter_mut().zip(&self.u).zip(&self.d) {
-                    *ti = ui + di;
-                }
-                self.project(&mut t, prob, half);
-                for ((di, ti), ui) in self.d.iter_mut().zip(&t).zip(&self.u) {
+                // The step to Π(u + d) (in `u_new` from the direction's sweep): inputs the
+                // Gauss–Newton step would push through a bound stop on it (still a PANOC direction;
+                // fewer cut-backs where the active set changes).
+                for ((di, ti), ui) in self.d.iter_mut().zip(&self.u_new).zip(&self.u) {
                     *di = ti - ui;
                 }
-                self.u_new = t;
             }
             let rr = sums.rr;
             let phi = f_u - sums.gr + rr / (2.0 * gamma);
@@ -960,7 +961,9 @@ impl LnmpcSolver {
             self.r = r;
             res = sums.r_max / gamma;
             self.work.gn_directions += 1;
-            if !self.gn_direction_with(prob, half, gamma, self.rti_newton) {
+            // The full step Π(u + d) and its slope come with the direction (in `u_new`).
+            let mut full = self.gn_direction_with(prob, half, gamma, self.rti_newton);
+            if full.is_none() {
                 for i in 0..n2 {
                     self.d[i] = -self.r[i];
                 }
@@ -974,13 +977,18 @@ impl LnmpcSolver {
                     self.states_bar.copy_from_slice(&self.states);
                     break f_u;
                 }
-                for ((ti, ui), di) in t.iter_mut().zip(&self.u).zip(&self.d) {
-                    *ti = ui + tau * di;
-                }
-                self.project(&mut t, prob, half);
+                let slope = match full.take() {
+                    Some(slope) => slope,
+                    None => {
+                        for ((ti, ui), di) in t.iter_mut().zip(&self.u).zip(&self.d) {
+                            *ti = ui + tau * di;
+                        }
+                        self.project(&mut t, prob, half);
+                        (0..n2).map(|i| self.grad[i] * (t[i] - self.u[i])).sum()
+                    }
+                };
                 let f_t = self.obj.cost(&t, prob, &mut self.states_bar);
                 self.work.cost_passes += 1;
-                let slope: f64 = (0..n2).map(|i| self.grad[i] * (t[i] - self.u[i])).sum();
                 if f_t.is_finite() && f_t <= f_u + 1e-4 * slope {
                     break f_t;
                 }
@@ -1055,11 +1063,18 @@ impl LnmpcSolver {
     /// that of the solution and this is a (semismooth) Gauss–Newton step for `R(u) = 0`, so PANOC's
     /// line search accepts `τ = 1` and converges in a few iterations; where it is a poor direction
     /// (far from the path, where the bilinear terms matter) the FBE line search falls back towards
-    /// the projected-gradient step, so global convergence is that of PANOC. Returns false (and the
-    /// caller uses L-BFGS) on a non-finite or singular subproblem.
+    /// the projected-gradient step, so global convergence is that of PANOC. The sweep that forms `d`
+    /// also writes the projected full step `Π(u + d)` into `u_new` (both modes step there first) and
+    /// returns its slope `∇J(u)ᵀ(Π(u + d) − u)`; None (and the caller uses L-BFGS or the
+    /// projected-gradient step) on a non-finite or singular subproblem.
     // Indexed loops over 3×3 / 2×3 arrays read like the matrix algebra they implement.
     #[allow(clippy::needless_range_loop)]
-    fn gn_direction(&mut self, prob: &OcpProblem<'_>, half: ([f64; 2], f64), gamma: f64) -> bool {
+    fn gn_direction(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        half: ([f64; 2], f64),
+        gamma: f64,
+    ) -> Option<f64> {
         self.gn_direction_with(prob, half, gamma, self.newton)
     }
 
@@ -1071,7 +1086,7 @@ impl LnmpcSolver {
         half: ([f64; 2], f64),
         gamma: f64,
         newton: bool,
-    ) -> bool {
+    ) -> Option<f64> {
         let n = self.obj.n;
         let o = self.obj;
         let p = &prob.params;
@@ -1120,25 +1135,34 @@ impl LnmpcSolver {
         // Newton first; the Gauss–Newton model only if that fails (order matters: both fill the gains).
         let newton_ok = newton && self.riccati_backward::<true>(prob);
         if !newton_ok && !self.riccati_backward::<false>(prob) {
-            return false;
+            return None;
         }
-        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv].
+        // 3. Forward pass: δz_0 = 0, δv_k = c_k + Z_k (K_k δz_k + k_k), δz_{k+1} = [A δχ + B δv, δv];
+        //    with it the projected full step t = Π(u + d) and ∇Jᵀ(t − u) (summed in index order).
         let mut dz = [0.0; 5];
+        let mut slope = 0.0;
         for k in 0..n {
             let fw = self.gn_basis[k].feedback(&self.gn_gain[k], self.gn_ff[k], &dz);
-            let dv = [
-                self.ubar[2 * k] - self.u[2 * k] + fw[0],
-                self.ubar[2 * k + 1] - self.u[2 * k + 1] + fw[1],
-            ];
+            let (u, ub) = (&self.u[2 * k..2 * k + 2], &self.ubar[2 * k..2 * k + 2]);
+            let dv = [ub[0] - u[0] + fw[0], ub[1] - u[1] + fw[1]];
             if !(dv[0].is_finite() && dv[1].is_finite()) {
-                return false;
+                return None;
             }
-            self.d[2 * k] = dv[0];
-            self.d[2 * k + 1] = dv[1];
+            let step = [u[0] + dv[0], u[1] + dv[1]];
+            let t = if k == 0 {
+                self.project_first(step, &bx0, half)
+            } else {
+                let (a, b) = bx_all.clip(step[0], step[1]);
+                [a, b]
+            };
+            slope += self.grad[2 * k] * (t[0] - u[0]);
+            slope += self.grad[2 * k + 1] * (t[1] - u[1]);
+            self.d[2 * k..2 * k + 2].copy_from_slice(&dv);
+            self.u_new[2 * k..2 * k + 2].copy_from_slice(&t);
             dz = propagate_tangent(&self.sens[k], dz, dv);
         }
         self.predictor_ok = true;
-        true
+        Some(slope)
     }
 
     /// Backward Riccati recursion of the direction subproblem (`gn_direction`) on the reduced inputs
@@ -1146,12 +1170,14 @@ impl LnmpcSolver {
     /// input-rate term of the smooth formulation, `‖v_k − v_{k−1}‖²_W/δ`, is a stage cost of
     /// `(z_k, v_k)`: `z_{k+1} = [F(χ_k, v_k), v_k]`, `δz_0 = 0` (χ̂ and the applied input are data).
     /// The structure of `z`'s dynamics (the next state does not depend on `v_{k−1}`, the new
-    /// `v_{k−1}` is `v_k`) is used block by block: `P = [[Pχχ, Pχp], [Pχpᵀ, Ppp]]`; so is that of
-    /// the stage map's sensitivities, whose ψ-row is `[0, 0, 1, 0, −δ]` (ψ̇_e = ψ̇_d − r:
-    /// `stage_map_sens`), and that of the free basis (the identity when both inputs are free): the
-    /// products with those zeros and ones are left out and every other product is summed in the
-    /// order of the dense form, so the result is the dense form's to the last bit (test
-    /// `structured_recursion_is_the_dense_one`).
+    /// `v_{k−1}` is `v_k`) is used block by block: `P = [[Pχχ, Pχp], [Pχpᵀ, Ppp]]`. So is the rest
+    /// of the known structure (`docs/solver.md`, "Cost of the direction"): the ψ-row of the stage
+    /// map's sensitivities is `[0, 0, 1, 0, −δ]` (ψ̇_e = ψ̇_d − r: `stage_map_sens`), so the products
+    /// with its zeros and ones are left out; the symmetric blocks (Qχχ, Qvv, Pχχ, Ppp) are formed by
+    /// their upper triangles; and where both inputs are free (Z = I, most stages near the path) the
+    /// reduction is a copy, the fixed part needs no substitution and the p-blocks follow from the
+    /// gains. The result is the dense form's to rounding (test `structured_recursion_is_the_dense_one`
+    /// against that form written out).
     ///
     /// With `NEWTON` the stage Hessian also has the second-order term of the dynamics,
     /// `Σ_i λ_{k+1,i} ∇²F_{k,i}` (λ the adjoint of the rollout at `u`), from the Taylor expansion of
@@ -1709,7 +1735,7 @@ mod tests {
             );
             solver.ubar = ubar;
             solver.r = r;
-            assert!(solver.gn_direction(&prob, half, gamma));
+            assert!(solver.gn_direction(&prob, half, gamma).is_some());
             let d = solver.d.clone();
 
             let m = 2 * n;
@@ -1940,7 +1966,9 @@ mod tests {
                 );
                 solver.ubar = ubar;
                 solver.r = r;
-                assert!(solver.gn_direction_with(&prob, half, 1e-8, newton));
+                assert!(solver
+                    .gn_direction_with(&prob, half, 1e-8, newton)
+                    .is_some());
                 DVector::from_row_slice(&solver.d)
             };
             let (dn, dg) = (dir(true), dir(false));
@@ -1956,8 +1984,10 @@ mod tests {
     }
 
     /// The Riccati recursion as it was before the structure of the sensitivities and of the free
-    /// basis was used (every product of the dense 3×5 `[A | B]` and of `Z` formed): the reference of
-    /// `structured_recursion_is_the_dense_one`.
+    /// basis was used (every product of the dense 3×5 `[A | B]` and of `Z` formed, the fixed part
+    /// substituted at every stage, full blocks symmetrised): the reference of
+    /// `structured_recursion_is_the_dense_one` (same Newton term, `stage_lagrangian_hessian`, whose
+    /// own check is `second_order_dynamics_term_matches_the_rk4_map_to_third_order`).
     #[allow(clippy::needless_range_loop)] // indexed loops read like the matrix algebra
     fn riccati_backward_dense(this: &mut LnmpcSolver, prob: &OcpProblem<'_>, newton: bool) -> bool {
         let n = this.obj.n;
@@ -2210,8 +2240,9 @@ mod tests {
         // map's own), random free bases of every kind (none, one unit vector, a unit line direction
         // at stage 0, both inputs), with and without the Newton term, the input-rate term (with and
         // without an applied input) and the softened CLF: gains, feed-forwards and the value
-        // function's finiteness must be those of the dense recursion (to rounding; the structured
-        // one sums the same products in the same order, so in practice bit for bit).
+        // function's finiteness must be those of the dense recursion to rounding (the structured one
+        // leaves out the products with the known zeros and ones, forms the symmetric blocks once and
+        // the p-blocks from the gains: observed ≤ 4e-15 relative).
         let n = 12;
         let settings = [
             LnmpcSettings {
@@ -2305,9 +2336,6 @@ mod tests {
                                 .chain([(solver.gn_ff[k][c], fd[k][c])]);
                             for (a, b) in pairs {
                                 let e = (a - b).abs() / (1.0 + b.abs());
-                                if a != b && std::env::var("DBG").is_ok() {
-                                    eprintln!("DBG case {case} trial {trial} newton {newton} k {k} c {c} m {m} {a:e} {b:e}");
-                                }
                                 worst = worst.max(e);
                                 assert!(
                                     e <= 1e-10,
