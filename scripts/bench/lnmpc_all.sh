@@ -65,8 +65,9 @@ scripts/bench/reproduce_time.sh "$REPEATS" 2>&1 | tee "$LOG/reproduce.txt"
   echo "criterion (smooth formulation):"
   awk '/^[a-z_]+\/[a-z_]+/ {name=$1} /time:/ {sub(/^ +/, ""); if (index($0, name) == 1) print "  " $0; else print "  " name " " $0}' "$LOG/bench_lnmpc.txt"
   echo "IPOPT vs Rust (problem: Eq. 39, cost form paper, CLF at stage 0; warm: the loop of step 2, in-loop Rust times):"
-  echo "  (cold: 40 states of that loop; Rust = vrpg ocp, formulation paper, InitialGuess::Cold = 3 starts (auxiliary"
-  echo "   rollout, steady, zero input), best kept, time of all three; IPOPT = one start, the auxiliary rollout."
+  echo "  (cold: 40 states of that loop; Rust = vrpg ocp, formulation paper, InitialGuess::Cold = the auxiliary"
+  echo "   rollout, and the steady and zero starts where its solution stops (none of these 40), best kept, time of"
+  echo "   all starts solved; IPOPT = one start, the auxiliary rollout."
   echo "   One-start Rust cold on all 3700 states: the 'paper converged-cold' replay rows above.)"
   sed 's/^/  /' "$LOG/ipopt.txt"
   echo "acados vs Rust (problem: Eq. 39, as above):"
@@ -77,7 +78,7 @@ scripts/bench/reproduce_time.sh "$REPEATS" 2>&1 | tee "$LOG/reproduce.txt"
   awk '/^cold/ {
          for (i = 1; i <= NF; i++) { if ($i == "Rust") rust = $(i + 2); if ($i == "ratio") ratio = $(i + 1) }
          sub(/x,?$/, "", ratio)
-         printf "  OCP Eq. (39) cold median (vrpg ocp, 3 starts) %s us (target <= 100): %s; IPOPT/Rust %sx (target >= 100): %s\n",
+         printf "  OCP Eq. (39) cold median (vrpg ocp, InitialGuess::Cold) %s us (target <= 100): %s; IPOPT/Rust %sx (target >= 100): %s\n",
                 rust, (rust + 0 <= 100 ? "met" : "NOT met"), ratio, (ratio + 0 >= 100 ? "met" : "NOT met") }' "$LOG/ipopt.txt"
   awk '/^jobs=2:/ { w = $4; printf "  vrpg reproduce --jobs 2 median %s s (target <= 8): %s\n", w, (w + 0 <= 8 ? "met" : "NOT met") }' "$LOG/reproduce.txt"
 } | tee "$LOG/summary.txt"

@@ -28,6 +28,8 @@ Usage (the committed fixtures):
       --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_clf_all.json
   python3 scripts/reference/ocp_ipopt.py --far 1000 \
       --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_far.json
+  python3 scripts/reference/ocp_ipopt.py --far 200 --seed 12 \
+      --out crates/vrp-guidance/tests/fixtures/lnmpc_ipopt_far_holdout.json
 
 --far N: N seeded states far from the path (x_e, y_e uniform in [-10, 10] m, psi_e in [-pi/2, pi/2]),
 both cost forms, clf = first, psi_d_dot = U_d/30, three starts per state (auxiliary-law rollout, steady
@@ -203,12 +205,12 @@ def far_states(n, seed=11):
 
 def main_far(a):
     """Both cost forms state by state (so a partial run covers both), written every 50 states."""
-    sts = far_states(a.far)
+    sts = far_states(a.far, a.seed)
     s = dict(BASE)
     psid = s["ud"] / 30.0
     forms = ("paper", "deviation")
     result = dict(generator="scripts/reference/ocp_ipopt.py --far", casadi=ca.__version__, ipopt_tol=1e-10,
-                  base_settings=BASE, clf="first", psid_dot=psid, starts=["aux", "steady", "zeros"],
+                  seed=a.seed, base_settings=BASE, clf="first", psid_dot=psid, starts=["aux", "steady", "zeros"],
                   cases=[dict(cost_form=c, solutions=[]) for c in forms])
     ocps = [Ocp(s, c, "first", psid, a.max_iter) for c in forms]
     rng = np.random.default_rng(13)
@@ -242,6 +244,7 @@ def main():
     ap.add_argument("--clf", nargs="+", default=["first", "all", "off"], help="CLF options to run")
     ap.add_argument("--max-iter", type=int, default=3000, help="IPOPT iteration limit")
     ap.add_argument("--far", type=int, default=0, help="N far-from-path states (see the module docs)")
+    ap.add_argument("--seed", type=int, default=11, help="seed of the --far states (11: the committed fixture)")
     a = ap.parse_args()
     if a.far:
         return main_far(a)

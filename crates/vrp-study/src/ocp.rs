@@ -5,7 +5,8 @@
 //! `settings` takes the keys of the scenario file's `[guidance.lnmpc]` section plus the problem data
 //! other sections own (`u_min`, `u_max`, `r_min`, `r_max`, `k1`, `k2`, `ud`, `ex`); all optional,
 //! defaults as in the paper preset. Each state is solved from the solver's cold start
-//! ([`InitialGuess::Cold`]: the auxiliary-law rollout, the steady input and zero input, the best kept).
+//! ([`InitialGuess::Cold`]: the auxiliary-law rollout, and where its solution stops also the steady
+//! input and zero input, the best kept).
 //! The format, with every key's unit, default and range and a checked example, is `docs/ocp-json.md`.
 //! Output: `{"settings": {every key resolved}, "solutions": [{"state", "first_input", "cost", "inputs", "status", "iterations",
 //! "solve_time_us", "clf_active", "residual", "predicted_states"}, …]}`; the cost is the δ-weighted

@@ -49,12 +49,15 @@ pub enum InitialGuess<'a> {
     /// Warm start: the previous solution shifted by one stage (last input repeated); the auxiliary-law
     /// rollout if there is no previous solution.
     Shifted,
-    /// Cold start from several guesses, solved in turn, the lowest-cost solution kept: the auxiliary
-    /// law (43) rolled out over the horizon ([`Self::Auxiliary`]), the steady input `[U_d, ψ̇_d,k]`, and
-    /// zero input (each clipped into the box). Far from the path the problem has several local minima
-    /// and the auxiliary-law start alone ends in a worse one on a few percent of the states
-    /// (`docs/solver.md`, "Far from the path"); the kept solution is never worse than that start's.
-    /// Up to three solves' work: for tools (`vrpg ocp`) and a law's own first step if it wants it.
+    /// Cold start that looks for a better local minimum where one is expected: solve from the
+    /// auxiliary law (43) rolled out over the horizon ([`Self::Auxiliary`]); if that solution
+    /// *stops* — some stage `k < N − 1` has its surge input at the box's lower bound — solve also from
+    /// the steady input `[U_d, ψ̇_d,k]` ([`Self::Steady`]) and zero input ([`Self::Zero`]), and keep the
+    /// lowest cost. Far from the path the problem has several local minima, and they are those of
+    /// a vehicle that stops and turns either way (`docs/solver.md`, "Far from the path", with the
+    /// measured agreement with IPOPT). The kept solution is never worse than the auxiliary start's.
+    /// One solve's work where the solution does not stop (near the path, always), up to three
+    /// where it does: for tools (`vrpg ocp`) and a law's own first step if it wants it.
     Cold,
     /// A given sequence of N inputs `[u, r]` (projected onto the feasible set first).
     Given(&'a [[f64; 2]]),
@@ -615,44 +618,7 @@ impl LnmpcSolver {
         let half = self.obj.clf_halfplane(prob);
         self.work = SolveWork::default();
         let outcome = if cold {
-            // Multi-start: keep the lowest-cost solution (in `best_u`), sum the work.
-            let mut best: Option<(f64, SolverStatus, f64)> = None;
-            let mut its = 0u32;
-            for start in [
-                InitialGuess::Auxiliary,
-                InitialGuess::Steady,
-                InitialGuess::Zero,
-            ] {
-                self.initial_guess(prob, start)?;
-                self.predictor_ok = false;
-                let (st, it, res, known) = self.panoc(prob, half, t0, false);
-                its += it;
-                let c = match known {
-                    Some(c) => c,
-                    None => {
-                        self.work.cost_passes += 1;
-                        self.obj.cost(&self.ubar, prob, &mut self.states)
-                    }
-                };
-                let better = match best {
-                    None => true,
-                    Some((bc, bst, _)) => {
-                        st != SolverStatus::NumericalFailure
-                            && c.is_finite()
-                            && (c < bc || bst == SolverStatus::NumericalFailure)
-                    }
-                };
-                if better {
-                    best = Some((c, st, res));
-                    self.best_u.copy_from_slice(&self.ubar);
-                }
-                if st == SolverStatus::TimeOut {
-                    break;
-                }
-            }
-            self.ubar.copy_from_slice(&self.best_u);
-            let (_, st, res) = best.unwrap_or((f64::NAN, SolverStatus::NumericalFailure, f64::NAN));
-            (st, its, res, None)
+            self.cold_solve(prob, half, t0)?
         } else {
             self.initial_guess(prob, guess)?;
             self.predictor_ok = false;
@@ -710,6 +676,76 @@ impl LnmpcSolver {
             gradient_evaluations: self.work.gradient_passes,
             work: self.work,
         })
+    }
+
+    /// [`InitialGuess::Cold`]: the auxiliary start, and where its solution stops ([`Self::stops`]) or
+    /// failed, the steady and zero starts too, the lowest-cost solution kept (in `best_u`, then
+    /// `ubar`), the work summed. Returns what [`Self::panoc`] returns; the cost is known only when
+    /// the auxiliary start alone decided (no publication pass then).
+    fn cold_solve(
+        &mut self,
+        prob: &OcpProblem<'_>,
+        half: ([f64; 2], f64),
+        t0: Instant,
+    ) -> Result<(SolverStatus, u32, f64, Option<f64>), OcpError> {
+        let mut best: Option<(f64, SolverStatus, f64)> = None;
+        let mut its = 0u32;
+        for (i, start) in [
+            InitialGuess::Auxiliary,
+            InitialGuess::Steady,
+            InitialGuess::Zero,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            self.initial_guess(prob, start)?;
+            self.predictor_ok = false;
+            let (st, it, res, known) = self.panoc(prob, half, t0, false);
+            its += it;
+            if i == 0
+                && (st == SolverStatus::TimeOut
+                    || (st != SolverStatus::NumericalFailure && !self.stops(prob)))
+            {
+                return Ok((st, it, res, known));
+            }
+            let c = match known {
+                Some(c) => c,
+                None => {
+                    self.work.cost_passes += 1;
+                    self.obj.cost(&self.ubar, prob, &mut self.states)
+                }
+            };
+            let better = match best {
+                None => true,
+                Some((bc, bst, _)) => {
+                    st != SolverStatus::NumericalFailure
+                        && c.is_finite()
+                        && (c < bc || bst == SolverStatus::NumericalFailure)
+                }
+            };
+            if better {
+                best = Some((c, st, res));
+                self.best_u.copy_from_slice(&self.ubar);
+            }
+            if st == SolverStatus::TimeOut {
+                break;
+            }
+        }
+        self.ubar.copy_from_slice(&self.best_u);
+        let (_, st, res) = best.unwrap_or((f64::NAN, SolverStatus::NumericalFailure, f64::NAN));
+        Ok((st, its, res, None))
+    }
+
+    /// Whether the solution in `self.ubar` stops the vehicle: some stage `k < N − 1` has its surge
+    /// input at the box's lower bound (within 1e-12). That is where the far-from-path local minima
+    /// are (`docs/solver.md`, "Far from the path": standing still, the VRP only turns, and turning
+    /// either way is a local minimum), so [`InitialGuess::Cold`] tries more starts only then. The last
+    /// stage is left out: without a terminal weight its input moves no state in the cost, and the
+    /// paper's cost form puts it at the bound nearest zero whatever the state.
+    fn stops(&self, prob: &OcpProblem<'_>) -> bool {
+        let u_min = prob.params.input_box.u_min;
+        let n = self.obj.n;
+        (0..n.saturating_sub(1)).any(|k| self.ubar[2 * k] <= u_min + 1e-12 * (1.0 + u_min.abs()))
     }
 
     /// The PANOC loop; leaves the answer in `self.ubar`, counts its work in `self.work`. Returns
