@@ -63,6 +63,21 @@ fn du_max(scn: &Scenario) -> f64 {
     du
 }
 
+/// The absolute floor of the RMS Δτ_X criterion: the RMS step change of the smoothest force signal
+/// that still uses the whole surge-force range within the evaluated window — one straight ramp from
+/// full reverse to full ahead thrust over the window after the transient, whose every step is
+/// (τ_X,max + τ_X,rev,max)·δ / (T − transient). A force whose RMS change per step is below that
+/// moves, on average, more slowly than one sweep of the actuator's range per run: it is a settling
+/// or a slow manoeuvre, not chatter, and comparing two such values by their ratio says nothing
+/// (docs/solver.md, "Strong currents": at V_c = 0 both laws are settling onto the circle, 0.0017 vs
+/// 0.0008 N). Blucy, 370 s: 200 N · 0.1 s / 340 s = 0.059 N; it raises the bound above 2× VRP-PI's
+/// only where VRP-PI's own value is below 0.029 N (the constant current up to 0.25 m/s, and V_c = 0).
+fn dtau_x_floor(scn: &Scenario) -> f64 {
+    let vehicle = scn.vehicle.params().unwrap();
+    let window = scn.duration - MetricsSettings::default().transient;
+    (vehicle.surge_force_max + vehicle.surge_force_reverse_max) * scn.rates.guidance_dt / window
+}
+
 #[test]
 fn smooth_lnmpc_commands_are_followable_in_scenario_ii_and_the_papers_are_not() {
     let preset = "paper-varying-current";
@@ -103,7 +118,8 @@ fn smooth_lnmpc_commands_are_followable_in_scenario_ii_and_the_papers_are_not() 
 }
 
 /// The checks of one sweep point: the smooth LNMPC's |Δu_ref| within the vehicle's bound (which its
-/// stage-0 rate box enforces, up to rounding), no jump, RMS Δτ_X ≤ 2× VRP-PI's when `ratio` is set,
+/// stage-0 rate box enforces, up to rounding), no jump, RMS Δτ_X ≤ 2× VRP-PI's or the absolute
+/// floor [`dtau_x_floor`] when `ratio` is set,
 /// no more time at the thrust limit after the transient than VRP-PI's plus one point when
 /// `saturation` is set, no fallback;
 /// with `contrast`, also the paper's formulation above the bound (so the check can fail). Returns
@@ -118,7 +134,8 @@ fn check_point(
 ) -> (Vec<String>, String) {
     let (scn, smooth) = run(preset, Some(vc), "lnmpc", Some(LnmpcSettings::default()));
     let (_, pi) = run(preset, Some(vc), "vrp-pi", None);
-    let du_max = du_max(&scn);
+    let (du_max, floor) = (du_max(&scn), dtau_x_floor(&scn));
+    assert!((0.05..0.07).contains(&floor), "{floor}"); // Blucy, 370 s: 200 N · 0.1 s / 340 s
     let (s, v) = (&smooth.metrics, &pi.metrics);
     let at = format!("{preset} at V_c = {vc:.2} m/s");
     let mut fail = Vec::new();
@@ -137,9 +154,9 @@ fn check_point(
     );
     if ratio {
         check(
-            s.chatter_rms_dtau_x <= 2.0 * v.chatter_rms_dtau_x,
+            s.chatter_rms_dtau_x <= (2.0 * v.chatter_rms_dtau_x).max(floor),
             format!(
-                "RMS Δτ_X {} N > 2 × VRP-PI's {} N",
+                "RMS Δτ_X {} N > 2 × VRP-PI's {} N and > the floor {floor} N",
                 s.chatter_rms_dtau_x, v.chatter_rms_dtau_x
             ),
         );
@@ -163,8 +180,10 @@ fn check_point(
         );
     }
     let row = format!(
-        "| {preset} | {vc:.2} | {:.2} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
+        "| {preset} | {vc:.2} | {:.2} ({:.4} / {:.4} N) | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
         s.chatter_rms_dtau_x / v.chatter_rms_dtau_x,
+        s.chatter_rms_dtau_x,
+        v.chatter_rms_dtau_x,
         s.chatter_max_du_ref,
         100.0 * s.sat_fraction_surge,
         100.0 * smooth.sat_after_transient,
@@ -188,16 +207,16 @@ fn smooth_lnmpc_commands_are_followable_at_the_sweeps_worst_points() {
 #[ignore = "the full sweep: 22 points × 2 runs of 370 s"]
 fn smooth_lnmpc_commands_along_both_sweeps() {
     // NOT met at the varying current's 0.40 m/s: RMS Δτ_X ≤ 2× VRP-PI's (2.5×) and the saturation
-    // (5.9 % of the steps after 30 s, VRP-PI 1.5 %; docs/solver.md "Strong currents"); at V_c = 0
-    // both RMS values are ≈ 0.001 N (numerical noise; the ratio means nothing there). Those points
-    // are checked for the rest only.
+    // (5.9 % of the steps after 30 s, VRP-PI 1.5 %; docs/solver.md "Strong currents": the
+    // cross-path oscillation the AEKF's β̂ leaves poorly damped there). That point is checked for
+    // the rest only. V_c = 0 is checked against the floor (`dtau_x_floor`).
     let mut fail = Vec::new();
     println!("| sweep | V_c (m/s) | RMS Δτ_X ×VRP-PI | max |Δu_ref| (m/s) | τ_X sat (%) | after 30 s (%) | VRP-PI after 30 s (%) | IAE x+y (s) |");
     for preset in ["paper-constant-current", "paper-varying-current"] {
         for i in 0..=10 {
             let vc = 0.05 * i as f64;
             let known = preset == "paper-varying-current" && i == 8;
-            let (f, row) = check_point(preset, vc, i != 0 && !known, !known, false);
+            let (f, row) = check_point(preset, vc, !known, !known, false);
             println!("{row}");
             fail.extend(f);
         }
