@@ -21,10 +21,9 @@
 //! at current speed V (m/s) instead of the presets' 0.3, and the arguments `phiu=`, `ku=`, `gdu=`
 //! (the NASMC's φ_u, k_u, γ_Du) and `umax=` (the input box's u_max) change every run, VRP-PI's
 //! too; a trailing `,dump=PATH` writes the time series to `PATH-i.csv` and `PATH-ii.csv`, and
-//! VRP-PI's to `PATH-pi-i.csv`, `PATH-pi-ii.csv`. The column "after 30 s" is the fraction of the
-//! steps after the chatter index's transient with τ_X at its limit. Without arguments: the paper's
-//! formulation and the default. The
-//! previous default (before "Strong currents" in `docs/solver.md`) is
+//! VRP-PI's to `PATH-pi-i.csv`, `PATH-pi-ii.csv`. The column "after 30 s" is
+//! `RunMetrics::sat_fraction_surge_after_transient` (τ_X at its limit after the chatter index's
+//! transient). Without arguments: the paper's formulation and the default. The previous default (before "Strong currents" in `docs/solver.md`) is
 //! `before:wu=5,qxy=50,mr=0,slack=0,rate=off`. Runs both presets (370 s each) per candidate,
 //! about 1.5 s per candidate on one core.
 //!
@@ -100,9 +99,8 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
     Ok(s)
 }
 
-/// The metrics of one run, the mean solver iterations per guidance step (0 without a solver) and
-/// the fraction of guidance steps after the chatter index's transient with τ_X at its limit.
-type Measured = (RunMetrics, f64, f64);
+/// The metrics of one run and the mean solver iterations per guidance step (0 without a solver).
+type Measured = (RunMetrics, f64);
 
 /// One run of `preset` with `law`, its time series written to `dump` when given.
 fn run_dump(
@@ -176,18 +174,9 @@ fn run_dump(
         .iter()
         .map(|x| x.guidance.iterations.unwrap_or(0) as u64)
         .sum();
-    let settings = MetricsSettings::default();
-    let after: Vec<_> = rec
-        .samples
-        .iter()
-        .filter(|s| s.t >= rec.samples[0].t + settings.transient)
-        .collect();
-    let sat_after =
-        after.iter().filter(|s| s.saturated.0).count() as f64 / after.len().max(1) as f64;
     Ok((
-        RunMetrics::compute(&rec.samples, &settings)?,
+        RunMetrics::compute(&rec.samples, &MetricsSettings::default())?,
         iterations as f64 / rec.samples.len().max(1) as f64,
-        sat_after,
     ))
 }
 
@@ -227,8 +216,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             .iter()
             .find_map(|s| s.split_once(",dump="))
             .map(|(_, b)| format!("{b}-pi-{key}.csv"));
-        let (pi, _, pi_sat) = run_dump(preset, "vrp-pi", None, pi_dump.as_deref())?;
-        let row = |name: &str, (m, its, sat_after): &Measured| {
+        let (pi, _) = run_dump(preset, "vrp-pi", None, pi_dump.as_deref())?;
+        let row = |name: &str, (m, its): &Measured| {
             println!(
                 "| {name} | ({key}) | {:.4} | {:.3} | {:.2} % | {:.3} | {:.2} | {:.3} | {:.2} | {:.2} | {:.2} | {:.0} | {its:.2} | {} |",
                 m.chatter_rms_du_ref,
@@ -238,13 +227,13 @@ fn main() -> Result<(), Box<dyn Error>> {
                 m.chatter_rms_dtau_x / pi.chatter_rms_dtau_x,
                 m.chatter_rms_dtau_n,
                 100.0 * m.sat_fraction_surge,
-                100.0 * sat_after,
+                100.0 * m.sat_fraction_surge_after_transient,
                 m.iae(),
                 m.solve_times.map_or(0.0, |t| t.p50),
                 m.fallbacks
             )
         };
-        row("VRP-PI", &(pi, 0.0, pi_sat));
+        row("VRP-PI", &(pi, 0.0));
         for spec in &specs {
             let (spec, dump) = match spec.split_once(",dump=") {
                 Some((a, b)) => (a, Some(format!("{b}-{key}.csv"))),

@@ -29,7 +29,10 @@
 //! `u_ref`, `r_ref` (the guidance command) and the applied `τ_X`, `τ_N`: the RMS of the step-to-step
 //! change `Δs_k = s_k − s_{k−1}` (one step = one recorded sample, i.e. one guidance period at
 //! `rates.record_every = 1`), its maximum `|Δs_k|`, and the fraction of steps with `|Δs_k|` above a
-//! jump threshold. The default thresholds are 10 % of each signal's range in the paper's setting:
+//! jump threshold; and, over the same window, the fraction of the time each actuator is saturated
+//! (sample-and-hold, as for the whole run: the start-up approach far from the path saturates the
+//! thruster by design, so the whole-run fraction mixes it with what the commands do afterwards). The
+//! default thresholds are 10 % of each signal's range in the paper's setting:
 //! the input box 𝒰 of Eq. (39d) (`u ∈ [0, 1]` m/s → 0.1 m/s, `r ∈ [−0.2, 0.2]` rad/s → 0.04 rad/s)
 //! and Blucy's actuator limits (`|τ_X| ≤ 100` N → 20 N, `|τ_N| ≤ 60` N·m → 12 N·m). For scale: at
 //! full thrust Blucy's surge speed changes by only ≈ 0.04 m/s in one 0.1 s step, so a surge-speed
@@ -242,6 +245,11 @@ pub struct RunMetrics {
     pub chatter_jumps_tau_x: f64,
     /// Chatter index: fraction of steps with `|Δτ_N|` above [`MetricsSettings::jump_tau_n`].
     pub chatter_jumps_tau_n: f64,
+    /// Fraction of the time after the chatter index's transient (`t ≥ t₀ + transient`) with the surge
+    /// force saturated, in [0, 1] (sample-and-hold, as [`Self::sat_fraction_surge`]).
+    pub sat_fraction_surge_after_transient: f64,
+    /// Fraction of the time after the transient with the yaw torque saturated, in [0, 1].
+    pub sat_fraction_yaw_after_transient: f64,
     /// Guidance solve-time percentiles, if the law reports solve times (wall clock: not deterministic).
     pub solve_times: Option<SolveTimes>,
 }
@@ -371,6 +379,15 @@ impl RunMetrics {
         let cr = chatter(&|s| s.command.r_ref, settings.jump_r_ref);
         let cx = chatter(&|s| s.tau.surge, settings.jump_tau_x);
         let cn = chatter(&|s| s.tau.yaw, settings.jump_tau_n);
+        // Saturation over the chatter window: the intervals [t_k, t_{k+1}) with k ≥ k₀.
+        let mut sat_after = [0.0f64; 2];
+        for k in k0..n - 1 {
+            let dt = t[k + 1] - t[k];
+            sat_after[0] += dt * samples[k].saturated.0 as u8 as f64;
+            sat_after[1] += dt * samples[k].saturated.1 as u8 as f64;
+        }
+        let after = t[n - 1] - t[k0];
+        let after_fraction = |x: f64| if after > 0.0 { x / after } else { 0.0 };
 
         Ok(Self {
             horizon,
@@ -414,6 +431,8 @@ impl RunMetrics {
             chatter_jumps_r_ref: cr.2,
             chatter_jumps_tau_x: cx.2,
             chatter_jumps_tau_n: cn.2,
+            sat_fraction_surge_after_transient: after_fraction(sat_after[0]),
+            sat_fraction_yaw_after_transient: after_fraction(sat_after[1]),
             solve_times,
         })
     }
@@ -539,6 +558,9 @@ mod tests {
         close(m.effort_surge, 9.0 * 100.0, 1e-12);
         close(m.effort_yaw, 100.0, 1e-12);
         close(m.sat_fraction_surge, 0.5, 1e-12);
+        // After the 30 s transient: intervals k = 30 … 99 (70 s), saturated for k = 50 … 99 (50 s).
+        close(m.sat_fraction_surge_after_transient, 50.0 / 70.0, 1e-12);
+        assert_eq!(m.sat_fraction_yaw_after_transient, 0.0);
         assert_eq!(m.sat_fraction_yaw, 0.0);
         assert_eq!(m.fallbacks, 11);
         let st = m.solve_times.unwrap();

@@ -9,17 +9,15 @@
 
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::Scenario;
-use vrp_guidance::sim::{MemoryRecorder, Sample};
+use vrp_guidance::sim::MemoryRecorder;
 use vrp_guidance::solver::{Formulation, LnmpcSettings};
 
-/// One run's indices and the fraction of guidance steps after the chatter index's transient with
-/// the surge force at its limit.
-struct Run {
-    metrics: RunMetrics,
-    sat_after_transient: f64,
-}
-
-fn run(preset: &str, vc: Option<f64>, law: &str, lnmpc: Option<LnmpcSettings>) -> (Scenario, Run) {
+fn run(
+    preset: &str,
+    vc: Option<f64>,
+    law: &str,
+    lnmpc: Option<LnmpcSettings>,
+) -> (Scenario, RunMetrics) {
     let mut scn = Scenario::preset(preset).unwrap();
     if let Some(v) = vc {
         scn.current = scn.current.with_speed(v); // as the study's sweep does
@@ -32,22 +30,8 @@ fn run(preset: &str, vc: Option<f64>, law: &str, lnmpc: Option<LnmpcSettings>) -
     let mut sim = scn.build().unwrap();
     let mut rec = MemoryRecorder::default();
     sim.run_for(scn.duration, &mut rec).unwrap();
-    let settings = MetricsSettings::default();
-    let metrics = RunMetrics::compute(&rec.samples, &settings).unwrap();
-    let after: Vec<&Sample> = rec
-        .samples
-        .iter()
-        .filter(|s| s.t >= rec.samples[0].t + settings.transient)
-        .collect();
-    let sat_after_transient =
-        after.iter().filter(|s| s.saturated.0).count() as f64 / after.len().max(1) as f64;
-    (
-        scn,
-        Run {
-            metrics,
-            sat_after_transient,
-        },
-    )
+    let metrics = RunMetrics::compute(&rec.samples, &MetricsSettings::default()).unwrap();
+    (scn, metrics)
 }
 
 /// The bound on one step's change of the surge-speed reference (after the 30 s transient the
@@ -85,7 +69,7 @@ fn smooth_lnmpc_commands_are_followable_in_scenario_ii_and_the_papers_are_not() 
     assert_eq!(scn.guidance.lnmpc.formulation, Formulation::Smooth);
     let (_, paper) = run(preset, None, "lnmpc", Some(LnmpcSettings::paper()));
     let (_, pi) = run(preset, None, "vrp-pi", None);
-    let (smooth, paper, pi) = (&smooth.metrics, &paper.metrics, &pi.metrics);
+    let (smooth, paper, pi) = (&smooth, &paper, &pi);
     let du_max = du_max(&scn);
     assert!(
         smooth.chatter_max_du_ref <= du_max,
@@ -136,7 +120,7 @@ fn check_point(
     let (_, pi) = run(preset, Some(vc), "vrp-pi", None);
     let (du_max, floor) = (du_max(&scn), dtau_x_floor(&scn));
     assert!((0.05..0.07).contains(&floor), "{floor}"); // Blucy, 370 s: 200 N · 0.1 s / 340 s
-    let (s, v) = (&smooth.metrics, &pi.metrics);
+    let (s, v) = (&smooth, &pi);
     let at = format!("{preset} at V_c = {vc:.2} m/s");
     let mut fail = Vec::new();
     let mut check = |ok: bool, what: String| {
@@ -162,20 +146,21 @@ fn check_point(
         );
     }
     check(
-        !saturation || smooth.sat_after_transient <= pi.sat_after_transient + 0.01,
+        !saturation
+            || s.sat_fraction_surge_after_transient <= v.sat_fraction_surge_after_transient + 0.01,
         format!(
             "τ_X saturated {} of the steps after the transient (VRP-PI {})",
-            smooth.sat_after_transient, pi.sat_after_transient
+            s.sat_fraction_surge_after_transient, v.sat_fraction_surge_after_transient
         ),
     );
     check(s.fallbacks == 0, format!("{} fallbacks", s.fallbacks));
     if contrast {
         let (_, paper) = run(preset, Some(vc), "lnmpc", Some(LnmpcSettings::paper()));
         check(
-            paper.metrics.chatter_max_du_ref > du_max,
+            paper.chatter_max_du_ref > du_max,
             format!(
                 "the paper's Eq. (39) no longer exceeds the bound ({})",
-                paper.metrics.chatter_max_du_ref
+                paper.chatter_max_du_ref
             ),
         );
     }
@@ -186,8 +171,8 @@ fn check_point(
         v.chatter_rms_dtau_x,
         s.chatter_max_du_ref,
         100.0 * s.sat_fraction_surge,
-        100.0 * smooth.sat_after_transient,
-        100.0 * pi.sat_after_transient,
+        100.0 * s.sat_fraction_surge_after_transient,
+        100.0 * v.sat_fraction_surge_after_transient,
         s.iae()
     );
     (fail, row)

@@ -217,7 +217,7 @@ fn build(
     let ms = &st.metrics;
     b.push(H(2, "Command smoothness (chatter index)".into()));
     b.push(P(format!(
-        "Step-to-step changes of the guidance command (u_ref, r_ref) and of the applied force and torque (τ_X, τ_N), one step = one guidance period (0.1 s), over t ≥ {} s (after the start-up transient). A jump is a change above {} m/s (u_ref), {} rad/s (r_ref), {} N (τ_X), {} N·m (τ_N): 10 % of each signal's range (the input box, Blucy's actuator limits). At full thrust Blucy's surge speed changes by only ≈ 0.04 m/s per step. ×VRP-PI: RMS Δτ_X over VRP-PI's in the same scenario.",
+        "Step-to-step changes of the guidance command (u_ref, r_ref) and of the applied force and torque (τ_X, τ_N), one step = one guidance period (0.1 s), over t ≥ {} s (after the start-up transient). A jump is a change above {} m/s (u_ref), {} rad/s (r_ref), {} N (τ_X), {} N·m (τ_N): 10 % of each signal's range (the input box, Blucy's actuator limits). At full thrust Blucy's surge speed changes by only ≈ 0.04 m/s per step. ×VRP-PI: RMS Δτ_X over VRP-PI's in the same scenario. τ_X sat: the fraction of the time with the surge force at its limit, over the whole run and after the transient (the whole run includes the approach from the initial offset, where every law saturates).",
         ms.transient, ms.jump_u_ref, ms.jump_r_ref, ms.jump_tau_x, ms.jump_tau_n
     )));
     let pi = controller_with(study, Role::Pi);
@@ -234,6 +234,7 @@ fn build(
         "jumps τ_X (%)",
         "RMS Δτ_N (N·m)",
         "τ_X sat (%)",
+        "τ_X sat after transient (%)",
     ];
     let mut rows = Vec::new();
     for kind in CurrentKind::ALL {
@@ -257,6 +258,7 @@ fn build(
                 format!("{:.2}", 100.0 * m.chatter_jumps_tau_x),
                 format!("{:.3}", m.chatter_rms_dtau_n),
                 format!("{:.2}", 100.0 * m.sat_fraction_surge),
+                format!("{:.2}", 100.0 * m.sat_fraction_surge_after_transient),
             ]);
         }
     }
@@ -295,7 +297,7 @@ fn build(
     }
     b.push(H(
         2,
-        "Robustness sweep: command smoothness (RMS Δτ_X in N; max |Δu_ref| in m/s)".into(),
+        "Robustness sweep: command smoothness (RMS Δτ_X in N; max |Δu_ref| in m/s; τ_X saturated after the transient in %)".into(),
     ));
     for kind in CurrentKind::ALL {
         let mut head = vec![format!("V_c (m/s), {}", kind.words())];
@@ -315,8 +317,10 @@ fn build(
                             .find(|x| (x.0 - v).abs() < 1e-9)
                             .map(|x| {
                                 format!(
-                                    "{:.3} ({:.3})",
-                                    x.1.chatter_rms_dtau_x, x.1.chatter_max_du_ref
+                                    "{:.3} ({:.3}; {:.1} %)",
+                                    x.1.chatter_rms_dtau_x,
+                                    x.1.chatter_max_du_ref,
+                                    100.0 * x.1.sat_fraction_surge_after_transient
                                 )
                             })
                             .unwrap_or_else(|| "–".into()),
