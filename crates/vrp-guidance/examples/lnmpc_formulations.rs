@@ -10,7 +10,7 @@
 //!
 //! A candidate is a comma-separated list of keys, applied to the default `[guidance.lnmpc]` (the
 //! smooth formulation), optionally named `LABEL:keys`: `paper` (formulation = paper: Eq. 39), `w=`
-//! (both input-rate weights), `wu=`, `wr=` (one of them), `qxy=` (the x_e, y_e entries of the smooth
+//! (both input-rate weights), `side=angle|drift` (sideslip_prediction), `wu=`, `wr=` (one of them), `qxy=` (the x_e, y_e entries of the smooth
 //! formulation's Q, q_diag + added_q_diag), `margin=`, `mu=`, `mr=` (clf_reference_margin, both or
 //! one), `slack=` (clf_slack), `rate=A` (input_rate_limit [A, 2A]; `rate=off` removes the stage-0
 //! rate box, without the key the scenario fills in the vehicle's), `rater=` (only the ṙ limit,
@@ -35,7 +35,7 @@ use std::error::Error;
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::MemoryRecorder;
-use vrp_guidance::solver::{Formulation, LnmpcSettings};
+use vrp_guidance::solver::{Formulation, LnmpcSettings, SideslipPrediction};
 
 thread_local! {
     static VC: std::cell::Cell<Option<f64>> = const { std::cell::Cell::new(None) };
@@ -61,6 +61,9 @@ fn parse(spec: &str) -> Result<LnmpcSettings, Box<dyn Error>> {
             "paper" => s.formulation = Formulation::Paper,
             "obs" => OBS.with(|o| *o.borrow_mut() = Some(v.to_string())),
             "default" => {}
+            // How the prediction carries the sideslip: `side=angle` (β̂, Eq. 36) or `side=drift`.
+            "side" if v == "angle" => s.sideslip_prediction = SideslipPrediction::Angle,
+            "side" if v == "drift" => s.sideslip_prediction = SideslipPrediction::Drift,
             "w" => s.increment_weight = [num()?; 2],
             "wu" => s.increment_weight[0] = num()?,
             "wr" => s.increment_weight[1] = num()?,

@@ -4,13 +4,13 @@
 //! currents") — and the paper's exact Eq. (39) does not, so the bounds below separate the two.
 //!
 //! The full sweep (every V_c of both current types, as `vrpg reproduce` runs it) is behind
-//! `--ignored` (≈ 40 s release, a few minutes in the test profile):
+//! `--ignored` (≈ 10 s release, a few minutes in the test profile):
 //! `cargo test --release -p vrp-guidance --test lnmpc_chatter -- --ignored --nocapture`.
 
 use vrp_guidance::metrics::{MetricsSettings, RunMetrics};
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::MemoryRecorder;
-use vrp_guidance::solver::{Formulation, LnmpcSettings};
+use vrp_guidance::solver::{Formulation, LnmpcSettings, SideslipPrediction};
 
 fn run(
     preset: &str,
@@ -180,28 +180,52 @@ fn check_point(
 
 #[test]
 fn smooth_lnmpc_commands_are_followable_at_the_sweeps_worst_points() {
-    // The points where the previous default failed worst (docs/solver.md, "Strong currents"):
-    // constant current 0.40 m/s (RMS Δτ_X 3.3× VRP-PI's), varying current 0.45 m/s (a single
-    // u_ref step of 0.32 m/s).
+    // The points where earlier defaults failed worst (docs/solver.md, "Strong currents" and
+    // "Sideslip as a drift"): constant current 0.40 m/s (RMS Δτ_X 3.3× VRP-PI's), varying current
+    // 0.45 m/s (a single u_ref step of 0.32 m/s) and 0.40 m/s (2.5× and 5.9 % of the steps at full
+    // thrust after the transient while β̂ was held as an angle).
     let mut fail = check_point("paper-constant-current", 0.40, true, true, true).0;
     fail.extend(check_point("paper-varying-current", 0.45, true, true, true).0);
+    fail.extend(check_point("paper-varying-current", 0.40, true, true, true).0);
     assert!(fail.is_empty(), "{fail:#?}");
+}
+
+#[test]
+fn the_drift_prediction_is_what_meets_the_bounds_at_the_varying_currents_040() {
+    // The contrast that makes the point above a test of the drift prediction: the same smooth
+    // formulation with the paper's sideslip model (β̂ held as an angle, Eq. 36) exceeds both bounds
+    // there (docs/solver.md, "Sideslip as a drift").
+    let preset = "paper-varying-current";
+    let angle = LnmpcSettings {
+        sideslip_prediction: SideslipPrediction::Angle,
+        ..LnmpcSettings::default()
+    };
+    let (_, a) = run(preset, Some(0.40), "lnmpc", Some(angle));
+    let (_, pi) = run(preset, Some(0.40), "vrp-pi", None);
+    assert!(
+        a.chatter_rms_dtau_x > 2.0 * pi.chatter_rms_dtau_x,
+        "{} vs VRP-PI {}",
+        a.chatter_rms_dtau_x,
+        pi.chatter_rms_dtau_x
+    );
+    assert!(
+        a.sat_fraction_surge_after_transient > pi.sat_fraction_surge_after_transient + 0.01,
+        "{} vs VRP-PI {}",
+        a.sat_fraction_surge_after_transient,
+        pi.sat_fraction_surge_after_transient
+    );
 }
 
 #[test]
 #[ignore = "the full sweep: 22 points × 2 runs of 370 s"]
 fn smooth_lnmpc_commands_along_both_sweeps() {
-    // NOT met at the varying current's 0.40 m/s: RMS Δτ_X ≤ 2× VRP-PI's (2.5×) and the saturation
-    // (5.9 % of the steps after 30 s, VRP-PI 1.5 %; docs/solver.md "Strong currents": the
-    // cross-path oscillation the AEKF's β̂ leaves poorly damped there). That point is checked for
-    // the rest only. V_c = 0 is checked against the floor (`dtau_x_floor`).
+    // Every point of both sweeps, every bound (V_c = 0 against the floor, `dtau_x_floor`).
     let mut fail = Vec::new();
     println!("| sweep | V_c (m/s) | RMS Δτ_X ×VRP-PI | max |Δu_ref| (m/s) | τ_X sat (%) | after 30 s (%) | VRP-PI after 30 s (%) | IAE x+y (s) |");
     for preset in ["paper-constant-current", "paper-varying-current"] {
         for i in 0..=10 {
             let vc = 0.05 * i as f64;
-            let known = preset == "paper-varying-current" && i == 8;
-            let (f, row) = check_point(preset, vc, !known, !known, false);
+            let (f, row) = check_point(preset, vc, true, true, false);
             println!("{row}");
             fail.extend(f);
         }

@@ -8,6 +8,13 @@
 //! 2. `ψ̇_d` along the horizon: ζ advances at `U_d` by Eq. (8) from the current ζ (RK4 per stage), and
 //!    stage k uses `γ̇_d = κ(ζ)·U_d` at the stage midpoint (β̂ held over the horizon, so ψ̇_d = γ̇_d).
 //!    Never frozen at the current instant (`docs/design/modelling.md` §4).
+//!
+//!    With [`crate::solver::SideslipPrediction::Drift`] (the smooth formulation's default) the
+//!    measured ground sway is instead held as a drift in NED ([`super::drift`]): the OCP gets
+//!    `U_d → W`, `ψ_e → γ_w − ψ` and `ψ̇_d → γ̇_w` per stage, and β̂ is not used. The predicted
+//!    errors the law exposes ([`Guidance::predicted_errors`]) are mapped back to the paper's
+//!    `ψ_e = γ_d − β̂ − ψ`, so that drawing them ([`crate::vrp::predicted_poses`]) is the same for
+//!    both.
 //! 3. Solve from the previous solution shifted by one stage (or cold from the auxiliary-law rollout).
 //! 4. Apply the first input — unless the solve failed numerically, ran past its time budget, or gave
 //!    a non-finite or out-of-box input: then the clipped auxiliary law (43) is applied, which satisfies
@@ -15,6 +22,7 @@
 //!    it in [`crate::sim::RunSummary::fallbacks`]). `max-iterations` is not a failure: the returned
 //!    sequence is feasible (in the box, CLF satisfied) by construction of the solver.
 
+use super::drift::DriftFrame;
 use super::{Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, LyapunovGains};
 use crate::solver::{
     InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolveOutcome, SolverStatus,
@@ -60,6 +68,10 @@ pub struct LnmpcGuidance {
     /// formulation's `v₋₁`, `v₋₂`); `prev_len` of them are valid.
     prev_inputs: [[f64; 2]; 2],
     prev_len: usize,
+    /// Drift prediction only: `γ_d,k − γ_w,k − β̂` per predicted state (k = 0..N), which maps the
+    /// solver's heading errors back to the paper's ψ_e, and the mapped states.
+    heading_offset: Vec<f64>,
+    predicted: Vec<[f64; 3]>,
 }
 
 impl LnmpcGuidance {
@@ -76,6 +88,8 @@ impl LnmpcGuidance {
             has_prediction: false,
             prev_inputs: [[0.0; 2]; 2],
             prev_len: 0,
+            heading_offset: vec![0.0; n + 1],
+            predicted: vec![[0.0; 3]; n + 1],
         })
     }
 
@@ -133,11 +147,29 @@ impl Guidance for LnmpcGuidance {
 
     fn step(&mut self, ctx: &GuidanceContext<'_>) -> GuidanceCommand {
         let e = &ctx.errors;
-        let (ud, ex, bx) = (ctx.reference.ud, ctx.reference.ex, ctx.input_box);
+        let (ex, bx) = (ctx.reference.ex, ctx.input_box);
         let dt = self.solver.settings().dt;
         Self::psid_along_horizon(ctx, dt, &mut self.psid);
+        let drift = self.solver.settings().predicts_drift().then(|| {
+            let f = DriftFrame::new(ctx.reference.ud, e.gamma_d, ctx.eta[2], ctx.nu[1]);
+            f.course_rates(
+                ctx.reference.ud,
+                e.gamma_d,
+                dt,
+                &mut self.psid,
+                &mut self.heading_offset,
+            );
+            for off in self.heading_offset.iter_mut() {
+                *off -= ctx.beta_hat;
+            }
+            f
+        });
+        let (ud, psi_e) = match &drift {
+            Some(f) => (f.speed, f.heading_error(ctx.eta[2])),
+            None => (ctx.reference.ud, e.psi_e),
+        };
         let prob = OcpProblem {
-            chi0: [e.x_e, e.y_e, e.psi_e],
+            chi0: [e.x_e, e.y_e, psi_e],
             psid_dot: &self.psid,
             params: OcpParams {
                 ud,
@@ -152,7 +184,7 @@ impl Guidance for LnmpcGuidance {
         } else {
             InitialGuess::Auxiliary
         };
-        let (u_h, r_h) = self.gains.clipped(e.x_e, e.y_e, e.psi_e, ud, ex, &bx);
+        let (u_h, r_h) = self.gains.clipped(e.x_e, e.y_e, psi_e, ud, ex, &bx);
         let fallback = GuidanceCommand {
             u_ref: u_h,
             r_ref: r_h,
@@ -171,6 +203,17 @@ impl Guidance for LnmpcGuidance {
                     && r <= bx.r_max;
                 self.last = Some(out);
                 self.has_prediction = out.status != SolverStatus::NumericalFailure;
+                if drift.is_some() && self.has_prediction {
+                    let states = self.solver.predicted_states();
+                    for ((p, s), off) in self
+                        .predicted
+                        .iter_mut()
+                        .zip(states)
+                        .zip(&self.heading_offset)
+                    {
+                        *p = [s[0], s[1], crate::math::ssa(s[2] + off)];
+                    }
+                }
                 self.report = GuidanceReport {
                     solve_time_us: Some(out.solve_time_us),
                     iterations: Some(out.iterations),
@@ -209,10 +252,10 @@ impl Guidance for LnmpcGuidance {
     }
 
     fn predicted_errors(&self) -> Option<&[[f64; 3]]> {
-        if self.has_prediction {
-            Some(self.solver.predicted_states())
-        } else {
-            None
+        match (self.has_prediction, self.solver.settings().predicts_drift()) {
+            (false, _) => None,
+            (true, false) => Some(self.solver.predicted_states()),
+            (true, true) => Some(&self.predicted),
         }
     }
 }
@@ -290,6 +333,72 @@ mod tests {
             hi - lo > 1e-3,
             "curvature varies along this horizon: {lo}..{hi}"
         );
+    }
+
+    #[test]
+    fn predicted_headings_integrate_the_planned_yaw_rates_in_both_sideslip_models() {
+        // Frame-independent invariant of the exposed prediction: mapped to poses the way horizon.csv
+        // and the viewer do (`vrp::predicted_poses`, the paper's ψ_e = γ_d − β̂ − ψ), the heading
+        // starts at the measured ψ and advances by δ·r_k with the planned yaw rates. Checks the
+        // drift prediction's mapping back from γ_w − ψ (β̂ ≠ 0 and v ≠ 0, which it does not use).
+        use crate::solver::SideslipPrediction;
+        let c = Circle::new([0.0, 0.0], 30.0).unwrap();
+        let (zeta, dt) = (0.3, 0.1);
+        let point = crate::path::Path::eval(&c, zeta);
+        let reference = super::super::Reference::default();
+        let eta = [27.0 * zeta.cos() + 1.0, 27.0 * zeta.sin(), zeta + 1.9];
+        let beta_hat = 0.2;
+        let errors = crate::vrp::vrp_errors(&eta, &point, reference.ex, reference.ud, beta_hat);
+        let ctx = GuidanceContext {
+            t: 0.0,
+            dt,
+            eta,
+            nu: [0.45, 0.3, 0.05],
+            path: &c,
+            zeta,
+            point,
+            reference,
+            beta_hat,
+            errors,
+            input_box: Default::default(),
+        };
+        for side in [SideslipPrediction::Angle, SideslipPrediction::Drift] {
+            let s = LnmpcSettings {
+                sideslip_prediction: side,
+                ..LnmpcSettings::default()
+            };
+            let mut g = LnmpcGuidance::new(s, LyapunovGains::default()).unwrap();
+            g.step(&ctx);
+            assert!(!g.report().fallback, "{side:?}");
+            let predicted = g.predicted_errors().unwrap().to_vec();
+            let poses = crate::vrp::predicted_poses(
+                &c,
+                zeta,
+                reference.ud,
+                reference.ex,
+                beta_hat,
+                dt,
+                &predicted,
+            );
+            assert!(
+                crate::math::ssa(poses[0][2] - eta[2]).abs() < 1e-12,
+                "{side:?}"
+            );
+            let inputs = g.solver().inputs();
+            assert_eq!(poses.len(), inputs.len() + 1);
+            for (k, v) in inputs.iter().enumerate() {
+                let turned = crate::math::ssa(poses[k + 1][2] - poses[k][2]);
+                assert!(
+                    (turned - dt * v[1]).abs() < 1e-9,
+                    "{side:?} stage {k}: {turned} vs {}",
+                    dt * v[1]
+                );
+            }
+            // The two models plan differently here (a drift of 0.3 m/s, β̂ = 0.2 rad).
+            if side == SideslipPrediction::Drift {
+                assert!(predicted.iter().any(|x| (x[2] - errors.psi_e).abs() > 1e-3));
+            }
+        }
     }
 
     #[test]

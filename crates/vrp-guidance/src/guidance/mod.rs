@@ -4,6 +4,7 @@
 //! with a [`GuidanceContext`] holding the measurements, the path and the VRP errors.
 
 pub mod ao_los;
+pub mod drift;
 pub mod heading;
 pub mod lnmpc;
 pub mod los;
@@ -18,6 +19,7 @@ use crate::vrp::VrpErrors;
 /// paths `guidance::{InputBox, Reference, LyapunovGains}` keep working.
 pub use crate::auxiliary::{InputBox, LyapunovGains, Reference};
 pub use ao_los::{AimPoint, AoLos, AoLosObserverSettings, AoLosSettings};
+pub use drift::DriftFrame;
 pub use heading::{HeadingLaw, HeadingLawSettings, SpeedLawSettings};
 pub use lnmpc::LnmpcGuidance;
 pub use los::{AlosSettings, IlosSettings, LosGuidance, PlosSettings};

@@ -98,6 +98,24 @@ pub enum Formulation {
     Smooth,
 }
 
+/// How the LNMPC's prediction carries the vehicle's sideslip (a guidance-law choice: the OCP is the
+/// same, the law gives it different data; [`crate::guidance::drift`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum SideslipPrediction {
+    /// The observer's β̂ as an angle to the heading, held over the horizon: `ψ_e = γ_d − β̂ − ψ`
+    /// (Eqs. 21, 36), the paper's model.
+    Angle,
+    /// The measured ground sway as a drift velocity held in NED: (36) with `U_d → W`,
+    /// `ψ_e → γ_w − ψ`, `ψ̇_d → γ̇_w` ([`crate::guidance::drift`]), exact at the first stage;
+    /// the observer's β̂ is not used. Needs a ground-velocity measurement (without one the system's
+    /// velocity is the commanded `[u_ref, 0]`, the drift 0, and there is no sideslip compensation:
+    /// choose `angle` there). The default of the smooth formulation.
+    #[default]
+    Drift,
+}
+
 /// Where the CLF constraint (39e) is imposed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -190,6 +208,10 @@ pub struct LnmpcSettings {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub input_rate_limit: Option<[f64; 2]>,
+    /// Smooth formulation only: how the prediction carries the sideslip. Default `drift` (the
+    /// measured ground sway held in NED, `docs/solver.md`, "Sideslip as a drift"); `angle` is the
+    /// paper's β̂ held relative to the heading (what the paper's formulation always uses).
+    pub sideslip_prediction: SideslipPrediction,
     /// Cost form. Default `paper`.
     pub cost_form: CostForm,
     /// CLF constraint placement. Default `first`.
@@ -261,6 +283,7 @@ impl Default for LnmpcSettings {
             clf_reference_margin: [0.0, 0.1],
             clf_slack: 0.01,
             input_rate_limit: None,
+            sideslip_prediction: SideslipPrediction::Drift,
             cost_form: CostForm::Paper,
             clf: ClfMode::First,
             horizon_steps: 50,
@@ -291,6 +314,13 @@ impl LnmpcSettings {
             formulation: Formulation::Paper,
             ..Self::default()
         }
+    }
+
+    /// Whether the law predicts the sideslip as a drift held in NED: the smooth formulation with
+    /// [`SideslipPrediction::Drift`] (the paper's formulation always holds the angle β̂).
+    pub fn predicts_drift(&self) -> bool {
+        self.formulation == Formulation::Smooth
+            && self.sideslip_prediction == SideslipPrediction::Drift
     }
 
     /// Check every field; the error names the field (`guidance.lnmpc.*`) and its range.
