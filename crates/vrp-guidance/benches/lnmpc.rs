@@ -59,7 +59,8 @@ struct Replay {
     formulation: Formulation,
     /// The preset's LNMPC settings with `formulation` set (mode, budget set per replay).
     settings: LnmpcSettings,
-    params: OcpParams,
+    /// Each step's parameters (U_d is the drift frame's W with the drift prediction).
+    params: Vec<OcpParams>,
     states: Vec<[f64; 3]>,
     /// `ψ̇_d` along the horizon, N per step, flattened.
     psid: Vec<f64>,
@@ -86,15 +87,16 @@ fn record(preset: &'static str, formulation: Formulation) -> Replay {
     let mut scn = Scenario::preset(preset).unwrap();
     assert_eq!(scn.guidance.law, "lnmpc", "{preset}: the preset's law");
     scn.guidance.lnmpc.formulation = formulation;
-    let settings = scn.guidance.lnmpc.clone();
+    let settings = scn.lnmpc_settings().unwrap();
     let n = settings.horizon_steps;
     let (path, _) = scn.path.build().unwrap();
     let mut sim = scn.build().unwrap();
     let mut states = Vec::new();
     let mut psid = Vec::new();
     let mut w = vec![0.0; n];
+    let mut params = Vec::new();
+    let mut offsets = vec![0.0; n + 1];
     let mut rec = |s: &Sample| {
-        states.push([s.errors.x_e, s.errors.y_e, s.errors.psi_e]);
         let ctx = GuidanceContext {
             t: s.t,
             dt: settings.dt,
@@ -108,16 +110,14 @@ fn record(preset: &'static str, formulation: Formulation) -> Replay {
             errors: s.errors,
             input_box: scn.input_box,
         };
-        LnmpcGuidance::psid_along_horizon(&ctx, settings.dt, &mut w);
+        // The problem the law itself builds (in the drift frame with the default settings).
+        let (chi0, p) =
+            LnmpcGuidance::ocp_data(&settings, scn.guidance.lyapunov, &ctx, &mut w, &mut offsets);
+        states.push(chi0);
+        params.push(p);
         psid.extend_from_slice(&w);
     };
     sim.run_for(scn.duration, &mut rec).unwrap();
-    let params = OcpParams {
-        ud: scn.reference.ud,
-        ex: scn.reference.ex,
-        input_box: scn.input_box,
-        gains: scn.guidance.lyapunov,
-    };
     Replay {
         preset,
         formulation,
@@ -177,7 +177,7 @@ fn baseline_point(tr: &Replay) -> (Vec<f64>, [f64; 2]) {
     let prob = OcpProblem {
         chi0: tr.states[k],
         psid_dot: tr.psid(k),
-        params: tr.params,
+        params: tr.params[k],
         prev_inputs: &[],
     };
     solver.solve(&prob, InitialGuess::Auxiliary).unwrap();
@@ -195,7 +195,7 @@ fn baseline_us(tr: &Replay) -> (f64, f64) {
     let prob = OcpProblem {
         chi0: tr.states[k],
         psid_dot: tr.psid(k),
-        params: tr.params,
+        params: tr.params[k],
         prev_inputs: &prev,
     };
     let mut st = vec![[0.0; 3]; n + 1];
@@ -254,7 +254,7 @@ fn replay(tr: &Replay, mode: Mode, label: String) -> Row {
         let prob = OcpProblem {
             chi0: *chi0,
             psid_dot: tr.psid(k),
-            params: tr.params,
+            params: tr.params[k],
             prev_inputs,
         };
         let t0 = Instant::now();
@@ -265,7 +265,7 @@ fn replay(tr: &Replay, mode: Mode, label: String) -> Row {
         statuses[out.status.code() as usize] += 1;
         // What the law applies: the first input, or the auxiliary law on a failed solve.
         prev = Some(if out.status == SolverStatus::NumericalFailure {
-            let p = &tr.params;
+            let p = &tr.params[k];
             let (u, r) = p
                 .gains
                 .clipped(chi0[0], chi0[1], chi0[2], p.ud, p.ex, &p.input_box);
@@ -371,7 +371,7 @@ fn criterion_benches(c: &mut Criterion, tr: &Replay) {
     let prob = OcpProblem {
         chi0: tr.states[k],
         psid_dot: tr.psid(k),
-        params: tr.params,
+        params: tr.params[k],
         prev_inputs: &prev,
     };
     let mut st = vec![[0.0; 3]; n + 1];

@@ -43,6 +43,8 @@ use vrp_guidance::solver::{
 struct Step {
     t: f64,
     chi0: [f64; 3],
+    /// The step's parameters (U_d is the drift frame's W with the drift prediction).
+    params: OcpParams,
     psid: Vec<f64>,
     prev: Option<[f64; 2]>,
     applied: [f64; 2],
@@ -51,7 +53,6 @@ struct Step {
 struct Recording {
     preset: &'static str,
     settings: LnmpcSettings,
-    params: OcpParams,
     steps: Vec<Step>,
 }
 
@@ -60,7 +61,7 @@ fn record(preset: &'static str, paper: bool) -> Result<Recording, Box<dyn Error>
     if paper {
         scn.guidance.lnmpc.formulation = Formulation::Paper;
     }
-    let settings = scn.guidance.lnmpc.clone();
+    let settings = scn.lnmpc_settings()?;
     let n = settings.horizon_steps;
     let (path, _) = scn.path.build()?;
     let mut sim = scn.build()?;
@@ -79,27 +80,29 @@ fn record(preset: &'static str, paper: bool) -> Result<Recording, Box<dyn Error>
             errors: s.errors,
             input_box: scn.input_box,
         };
+        // The problem the law itself builds (in the drift frame with the default settings).
         let mut psid = vec![0.0; n];
-        LnmpcGuidance::psid_along_horizon(&ctx, settings.dt, &mut psid);
+        let mut offsets = vec![0.0; n + 1];
+        let (chi0, params) = LnmpcGuidance::ocp_data(
+            &settings,
+            scn.guidance.lyapunov,
+            &ctx,
+            &mut psid,
+            &mut offsets,
+        );
         steps.push(Step {
             t: s.t,
-            chi0: [s.errors.x_e, s.errors.y_e, s.errors.psi_e],
+            chi0,
+            params,
             psid,
             prev: steps.last().map(|p: &Step| p.applied),
             applied: [s.command.u_ref, s.command.r_ref],
         });
     };
     sim.run_for(scn.duration, &mut rec)?;
-    let params = OcpParams {
-        ud: scn.reference.ud,
-        ex: scn.reference.ex,
-        input_box: scn.input_box,
-        gains: scn.guidance.lyapunov,
-    };
     Ok(Recording {
         preset,
         settings,
-        params,
         steps,
     })
 }
@@ -131,11 +134,11 @@ fn parse(spec: &str, base: &LnmpcSettings) -> Result<(LnmpcSettings, bool), Box<
     Ok((s, cold))
 }
 
-fn problem<'a>(rec: &Recording, st: &'a Step, prev: &'a [[f64; 2]]) -> OcpProblem<'a> {
+fn problem<'a>(st: &'a Step, prev: &'a [[f64; 2]]) -> OcpProblem<'a> {
     OcpProblem {
         chi0: st.chi0,
         psid_dot: &st.psid,
-        params: rec.params,
+        params: st.params,
         prev_inputs: prev,
     }
 }
@@ -153,7 +156,7 @@ fn baseline_pass_us(rec: &Recording, settings: &LnmpcSettings, k: usize) -> (f64
     let n = settings.horizon_steps;
     let st = &rec.steps[k];
     let prev: Vec<[f64; 2]> = st.prev.into_iter().collect();
-    let prob = problem(rec, st, &prev);
+    let prob = problem(st, &prev);
     let u: Vec<f64> = (0..n).flat_map(|_| st.applied).collect();
     let (mut x, mut se, mut g) = (vec![[0.0; 3]; n + 1], vec![[0.0; 15]; n], vec![0.0; 2 * n]);
     let mut t = Vec::with_capacity(2000);
@@ -216,7 +219,7 @@ fn replay(rec: &Recording, settings: &LnmpcSettings, cold: bool) -> Replay {
     };
     for st in &rec.steps {
         let prev: Vec<[f64; 2]> = st.prev.into_iter().collect();
-        let prob = problem(rec, st, &prev);
+        let prob = problem(st, &prev);
         let guess = if cold {
             InitialGuess::Auxiliary
         } else {
@@ -246,7 +249,7 @@ fn trace_step(rec: &Recording, t: f64) {
     for st in &rec.steps[..k] {
         let prev: Vec<[f64; 2]> = st.prev.into_iter().collect();
         solver
-            .solve(&problem(rec, st, &prev), InitialGuess::Shifted)
+            .solve(&problem(st, &prev), InitialGuess::Shifted)
             .expect("valid");
     }
     let n = rec.settings.horizon_steps;
@@ -266,7 +269,7 @@ fn trace_step(rec: &Recording, t: f64) {
         })
         .expect("valid");
         let o = s
-            .solve(&problem(rec, st, &prev), InitialGuess::Given(&shifted))
+            .solve(&problem(st, &prev), InitialGuess::Given(&shifted))
             .expect("valid");
         println!(
             "    max_iterations {it:2}: {} after {} | residual {:.2e} | cost {:.10} | v₀ [{:.6}, {:.6}] | work {:?}",
@@ -386,6 +389,12 @@ fn main() -> Result<(), Box<dyn Error>> {
             .zip(&same.first)
             .map(|(s, f)| (s.applied[0] - f[0]).abs().max((s.applied[1] - f[1]).abs()))
             .fold(0.0f64, f64::max);
+        if mismatch > 1e-9 {
+            return Err(format!(
+                "{preset}: the replay differs from the closed loop's commands by {mismatch:.1e}: it does not replay the law's problems"
+            )
+            .into());
+        }
         let reference = {
             let tight = LnmpcSettings {
                 tolerance: 1e-10,

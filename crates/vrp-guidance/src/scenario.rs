@@ -1012,15 +1012,7 @@ pub const GUIDANCE_REGISTRY: &[Component<Box<dyn Guidance>>] = &[
         build: |s| {
             let g = &s.guidance;
             g.lyapunov.validate("guidance.lyapunov")?;
-            let mut lnmpc = g.lnmpc.clone();
-            if lnmpc.input_rate_limit.is_none() {
-                // The commands' rate limit of the smooth formulation, from the (unperturbed)
-                // vehicle: its full-thrust accelerations from rest (`docs/solver.md`).
-                let v = s.vehicle.params()?;
-                lnmpc.input_rate_limit =
-                    Some([v.surge_force_max / v.m11, v.yaw_torque_max / v.m33]);
-            }
-            Ok(Box::new(LnmpcGuidance::new(lnmpc, g.lyapunov)?))
+            Ok(Box::new(LnmpcGuidance::new(s.lnmpc_settings()?, g.lyapunov)?))
         },
     },
 ];
@@ -1381,6 +1373,19 @@ impl Scenario {
             guidance: self.build_guidance()?,
             settings: self.system_settings()?,
         })
+    }
+
+    /// The `[guidance.lnmpc]` settings the LNMPC is built with: as given, with the smooth
+    /// formulation's command rate limit filled in from the (unperturbed) vehicle when it is not set
+    /// — its full-thrust accelerations from rest, `τ_X,max/m11`, `τ_N,max/m33` (`docs/solver.md`).
+    /// A replay of the law's problems must use these, not the section as written.
+    pub fn lnmpc_settings(&self) -> Result<crate::solver::LnmpcSettings, ConfigError> {
+        let mut lnmpc = self.guidance.lnmpc.clone();
+        if lnmpc.input_rate_limit.is_none() {
+            let v = self.vehicle.params()?;
+            lnmpc.input_rate_limit = Some([v.surge_force_max / v.m11, v.yaw_torque_max / v.m33]);
+        }
+        Ok(lnmpc)
     }
 
     /// Validate and assemble the closed loop.

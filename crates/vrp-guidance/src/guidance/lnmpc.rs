@@ -132,6 +132,44 @@ impl LnmpcGuidance {
     }
 }
 
+impl LnmpcGuidance {
+    /// The OCP data the law builds from `ctx` (steps 1–2 of the module docs): returns `χ̂` and the
+    /// problem parameters and writes `ψ̇_d` per stage into `psid` (length N). With
+    /// [`LnmpcSettings::predicts_drift`] these are the drift frame's (`U_d → W`, `ψ_e → γ_w − ψ`,
+    /// `ψ̇_d → γ̇_w`; [`super::drift`]) and `heading_offset` (length N + 1) receives
+    /// `γ_d,k − γ_w,k − β̂`, which maps the predicted heading errors back to the paper's ψ_e; it is
+    /// not touched otherwise. What a replay of the law's problems (the benchmarks) needs.
+    pub fn ocp_data(
+        settings: &LnmpcSettings,
+        gains: LyapunovGains,
+        ctx: &GuidanceContext<'_>,
+        psid: &mut [f64],
+        heading_offset: &mut [f64],
+    ) -> ([f64; 3], OcpParams) {
+        let e = &ctx.errors;
+        let dt = settings.dt;
+        Self::psid_along_horizon(ctx, dt, psid);
+        let (ud, psi_e) = if settings.predicts_drift() {
+            let ud = ctx.reference.ud;
+            let f = DriftFrame::new(ud, e.gamma_d, ctx.eta[2], ctx.nu[1]);
+            f.course_rates(ud, e.gamma_d, dt, psid, heading_offset);
+            for off in heading_offset.iter_mut() {
+                *off -= ctx.beta_hat;
+            }
+            (f.speed, f.heading_error(ctx.eta[2]))
+        } else {
+            (ctx.reference.ud, e.psi_e)
+        };
+        let params = OcpParams {
+            ud,
+            ex: ctx.reference.ex,
+            input_box: ctx.input_box,
+            gains,
+        };
+        ([e.x_e, e.y_e, psi_e], params)
+    }
+}
+
 impl Guidance for LnmpcGuidance {
     fn name(&self) -> &'static str {
         "lnmpc"
@@ -148,35 +186,18 @@ impl Guidance for LnmpcGuidance {
     fn step(&mut self, ctx: &GuidanceContext<'_>) -> GuidanceCommand {
         let e = &ctx.errors;
         let (ex, bx) = (ctx.reference.ex, ctx.input_box);
-        let dt = self.solver.settings().dt;
-        Self::psid_along_horizon(ctx, dt, &mut self.psid);
-        let drift = self.solver.settings().predicts_drift().then(|| {
-            let f = DriftFrame::new(ctx.reference.ud, e.gamma_d, ctx.eta[2], ctx.nu[1]);
-            f.course_rates(
-                ctx.reference.ud,
-                e.gamma_d,
-                dt,
-                &mut self.psid,
-                &mut self.heading_offset,
-            );
-            for off in self.heading_offset.iter_mut() {
-                *off -= ctx.beta_hat;
-            }
-            f
-        });
-        let (ud, psi_e) = match &drift {
-            Some(f) => (f.speed, f.heading_error(ctx.eta[2])),
-            None => (ctx.reference.ud, e.psi_e),
-        };
+        let (chi0, params) = Self::ocp_data(
+            self.solver.settings(),
+            self.gains,
+            ctx,
+            &mut self.psid,
+            &mut self.heading_offset,
+        );
+        let (ud, psi_e) = (params.ud, chi0[2]);
         let prob = OcpProblem {
-            chi0: [e.x_e, e.y_e, psi_e],
+            chi0,
             psid_dot: &self.psid,
-            params: OcpParams {
-                ud,
-                ex,
-                input_box: bx,
-                gains: self.gains,
-            },
+            params,
             prev_inputs: &self.prev_inputs[..self.prev_len],
         };
         let guess = if self.solver.settings().warm_start {
@@ -203,7 +224,7 @@ impl Guidance for LnmpcGuidance {
                     && r <= bx.r_max;
                 self.last = Some(out);
                 self.has_prediction = out.status != SolverStatus::NumericalFailure;
-                if drift.is_some() && self.has_prediction {
+                if self.solver.settings().predicts_drift() && self.has_prediction {
                     let states = self.solver.predicted_states();
                     for ((p, s), off) in self
                         .predicted
