@@ -42,7 +42,7 @@ use criterion::Criterion;
 use std::hint::black_box;
 use std::io::Write;
 use std::time::{Duration, Instant};
-use vrp_guidance::guidance::{GuidanceContext, LnmpcGuidance};
+use vrp_guidance::guidance::{GuidanceContext, LnmpcGuidance, LnmpcProblemData};
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::Sample;
 use vrp_guidance::solver::ocp::Objective;
@@ -88,34 +88,18 @@ fn record(preset: &'static str, formulation: Formulation) -> Replay {
     assert_eq!(scn.guidance.law, "lnmpc", "{preset}: the preset's law");
     scn.guidance.lnmpc.formulation = formulation;
     let settings = scn.lnmpc_settings().unwrap();
-    let n = settings.horizon_steps;
     let (path, _) = scn.path.build().unwrap();
     let mut sim = scn.build().unwrap();
     let mut states = Vec::new();
     let mut psid = Vec::new();
-    let mut w = vec![0.0; n];
     let mut params = Vec::new();
-    let mut offsets = vec![0.0; n + 1];
     let mut rec = |s: &Sample| {
-        let ctx = GuidanceContext {
-            t: s.t,
-            dt: settings.dt,
-            eta: s.eta,
-            nu: s.nu,
-            path: path.as_ref(),
-            zeta: s.zeta,
-            point: path.eval(s.zeta),
-            reference: scn.reference,
-            beta_hat: s.beta_hat.unwrap_or(0.0),
-            errors: s.errors,
-            input_box: scn.input_box,
-        };
         // The problem the law itself builds (in the drift frame with the default settings).
-        let (chi0, p) =
-            LnmpcGuidance::ocp_data(&settings, scn.guidance.lyapunov, &ctx, &mut w, &mut offsets);
-        states.push(chi0);
-        params.push(p);
-        psid.extend_from_slice(&w);
+        let ctx = s.guidance_context(path.as_ref(), scn.reference, scn.input_box, settings.dt);
+        let p = LnmpcProblemData::new(&settings, scn.guidance.lyapunov, &ctx);
+        states.push(p.chi0);
+        params.push(p.params);
+        psid.extend_from_slice(&p.psid);
     };
     sim.run_for(scn.duration, &mut rec).unwrap();
     Replay {

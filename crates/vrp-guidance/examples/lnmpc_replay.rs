@@ -14,10 +14,11 @@
 //! The problems are recorded once per preset (`paper-constant-current`, `paper-varying-current`)
 //! from a closed-loop run with the preset's own `[guidance.lnmpc]` (the smooth formulation; with
 //! `--record-paper` the paper's formulation, Eq. 39, which `vrpg reproduce` runs beside it): at
-//! every guidance step the initial state χ̂, ψ̇_d along the horizon (as the law computes it from ζ)
-//! and the input applied one step before. The replay with the recording's settings must give back
+//! every guidance step the problem as the law builds it (`LnmpcProblemData`: χ̂, the parameters and
+//! ψ̇_d along the horizon, in the drift frame with the default settings, from the scenario's
+//! `Scenario::lnmpc_settings`) and the input applied one step before. The replay with the recording's settings must give back
 //! the applied commands (checked, printed as `replay mismatch`), so the replay sees what the
-//! closed loop saw. Each candidate (a comma-separated list of keys applied to the preset's settings:
+//! closed loop saw (a mismatch above 1e-9 is an error). Each candidate (a comma-separated list of keys applied to the preset's settings:
 //! `paper`, `mode=rti`, `rti=N`, `tol=X`, `maxit=N`, `budget=US`, `cold`) is then replayed warm, in
 //! order, and compared with a tight reference solve (tol 1e-10) of each problem: `max |Δv₀|` is the
 //! largest difference of the first input.
@@ -30,22 +31,19 @@
 
 use std::error::Error;
 use std::time::Instant;
-use vrp_guidance::guidance::{GuidanceContext, LnmpcGuidance};
+use vrp_guidance::guidance::LnmpcProblemData;
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::sim::Sample;
 use vrp_guidance::solver::ocp::Objective;
 use vrp_guidance::solver::{
-    Formulation, InitialGuess, LnmpcSettings, LnmpcSolver, OcpParams, OcpProblem, SolveOutcome,
-    SolverMode,
+    Formulation, InitialGuess, LnmpcSettings, LnmpcSolver, OcpProblem, SolveOutcome, SolverMode,
 };
 
 /// One recorded OCP.
 struct Step {
     t: f64,
-    chi0: [f64; 3],
-    /// The step's parameters (U_d is the drift frame's W with the drift prediction).
-    params: OcpParams,
-    psid: Vec<f64>,
+    /// χ̂, the parameters (U_d is the drift frame's W with the drift prediction), ψ̇_d.
+    problem: LnmpcProblemData,
     prev: Option<[f64; 2]>,
     applied: [f64; 2],
 }
@@ -62,39 +60,16 @@ fn record(preset: &'static str, paper: bool) -> Result<Recording, Box<dyn Error>
         scn.guidance.lnmpc.formulation = Formulation::Paper;
     }
     let settings = scn.lnmpc_settings()?;
-    let n = settings.horizon_steps;
     let (path, _) = scn.path.build()?;
     let mut sim = scn.build()?;
     let mut steps: Vec<Step> = Vec::new();
     let mut rec = |s: &Sample| {
-        let ctx = GuidanceContext {
-            t: s.t,
-            dt: settings.dt,
-            eta: s.eta,
-            nu: s.nu,
-            path: path.as_ref(),
-            zeta: s.zeta,
-            point: path.eval(s.zeta),
-            reference: scn.reference,
-            beta_hat: s.beta_hat.unwrap_or(0.0),
-            errors: s.errors,
-            input_box: scn.input_box,
-        };
         // The problem the law itself builds (in the drift frame with the default settings).
-        let mut psid = vec![0.0; n];
-        let mut offsets = vec![0.0; n + 1];
-        let (chi0, params) = LnmpcGuidance::ocp_data(
-            &settings,
-            scn.guidance.lyapunov,
-            &ctx,
-            &mut psid,
-            &mut offsets,
-        );
+        let ctx = s.guidance_context(path.as_ref(), scn.reference, scn.input_box, settings.dt);
+        let p = LnmpcProblemData::new(&settings, scn.guidance.lyapunov, &ctx);
         steps.push(Step {
             t: s.t,
-            chi0,
-            params,
-            psid,
+            problem: p,
             prev: steps.last().map(|p: &Step| p.applied),
             applied: [s.command.u_ref, s.command.r_ref],
         });
@@ -135,12 +110,7 @@ fn parse(spec: &str, base: &LnmpcSettings) -> Result<(LnmpcSettings, bool), Box<
 }
 
 fn problem<'a>(st: &'a Step, prev: &'a [[f64; 2]]) -> OcpProblem<'a> {
-    OcpProblem {
-        chi0: st.chi0,
-        psid_dot: &st.psid,
-        params: st.params,
-        prev_inputs: prev,
-    }
+    st.problem.problem(prev)
 }
 
 fn quantile(v: &[f64], q: f64) -> f64 {
@@ -260,7 +230,7 @@ fn trace_step(rec: &Recording, t: f64) {
     let prev: Vec<[f64; 2]> = st.prev.into_iter().collect();
     println!(
         "  trace of the step at t = {:.1} s, χ̂ = {:?}:",
-        st.t, st.chi0
+        st.t, st.problem.chi0
     );
     for it in 1..=12u32 {
         let mut s = LnmpcSolver::new(LnmpcSettings {
@@ -498,9 +468,9 @@ fn main() -> Result<(), Box<dyn Error>> {
                     println!(
                         "  {:7.1} | [{:+.3}, {:+.3}, {:+.3}] | {} | {} | {}/{}/{} | {} | {} | {} | {:.0}",
                         st.t,
-                        st.chi0[0],
-                        st.chi0[1],
-                        st.chi0[2],
+                        st.problem.chi0[0],
+                        st.problem.chi0[1],
+                        st.problem.chi0[2],
                         o.status.as_str(),
                         o.iterations,
                         o.work.gradient_passes,

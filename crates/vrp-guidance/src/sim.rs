@@ -29,7 +29,9 @@
 
 use crate::control::{InnerLoop, InnerLoopContext};
 use crate::env::{Current, CurrentSample};
-use crate::guidance::{Guidance, GuidanceCommand, GuidanceReport, InputBox, Reference};
+use crate::guidance::{
+    Guidance, GuidanceCommand, GuidanceContext, GuidanceReport, InputBox, Reference,
+};
 use crate::math::{rk4, ssa, RecentValues};
 use crate::model::{Plant, PlantState, Tau};
 use crate::observer::{ObserverReport, SideslipObserver};
@@ -143,6 +145,33 @@ pub struct Sample {
 }
 
 impl Sample {
+    /// The context the guidance law saw at this sample, for replaying a recorded closed loop (the
+    /// LNMPC's benchmarks): exact with ideal sensors and a reference point that moves at `U_d`
+    /// (the recorded pose, velocity, errors and β̂ are then those the guidance system used); with
+    /// sensor models the law saw the measurements instead, and near the end of an open path a
+    /// slowed reference speed. `dt` is the guidance period (s).
+    pub fn guidance_context<'a>(
+        &self,
+        path: &'a dyn Path,
+        reference: Reference,
+        input_box: InputBox,
+        dt: f64,
+    ) -> GuidanceContext<'a> {
+        GuidanceContext {
+            t: self.t,
+            dt,
+            eta: self.eta,
+            nu: self.nu,
+            path,
+            zeta: self.zeta,
+            point: path.eval(self.zeta),
+            reference,
+            beta_hat: self.beta_hat.unwrap_or(0.0),
+            errors: self.errors,
+            input_box,
+        }
+    }
+
     /// The first signal of this sample that is NaN or infinite, by name, or `None` if all are finite
     /// (optional fields count only when present).
     pub fn first_non_finite(&self) -> Option<&'static str> {

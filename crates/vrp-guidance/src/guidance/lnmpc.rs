@@ -170,6 +170,39 @@ impl LnmpcGuidance {
     }
 }
 
+/// One LNMPC problem as the law builds it, owned (for replays of a recorded closed loop; the law
+/// itself fills buffers it owns instead, [`LnmpcGuidance::ocp_data`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LnmpcProblemData {
+    /// `χ̂` (m, m, rad).
+    pub chi0: [f64; 3],
+    /// The problem parameters (`U_d` is the drift frame's W with the drift prediction).
+    pub params: OcpParams,
+    /// `ψ̇_d` per stage (rad/s), length N.
+    pub psid: Vec<f64>,
+}
+
+impl LnmpcProblemData {
+    /// The problem the law with `settings` and auxiliary-law `gains` builds from `ctx`
+    /// ([`LnmpcGuidance::ocp_data`]; allocates).
+    pub fn new(settings: &LnmpcSettings, gains: LyapunovGains, ctx: &GuidanceContext<'_>) -> Self {
+        let n = settings.horizon_steps;
+        let (mut psid, mut offsets) = (vec![0.0; n], vec![0.0; n + 1]);
+        let (chi0, params) = LnmpcGuidance::ocp_data(settings, gains, ctx, &mut psid, &mut offsets);
+        Self { chi0, params, psid }
+    }
+
+    /// The problem with `prev_inputs` (most recent first) as the previously applied inputs.
+    pub fn problem<'a>(&'a self, prev_inputs: &'a [[f64; 2]]) -> OcpProblem<'a> {
+        OcpProblem {
+            chi0: self.chi0,
+            psid_dot: &self.psid,
+            params: self.params,
+            prev_inputs,
+        }
+    }
+}
+
 impl Guidance for LnmpcGuidance {
     fn name(&self) -> &'static str {
         "lnmpc"

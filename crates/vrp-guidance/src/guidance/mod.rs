@@ -21,7 +21,7 @@ pub use crate::auxiliary::{InputBox, LyapunovGains, Reference};
 pub use ao_los::{AimPoint, AoLos, AoLosObserverSettings, AoLosSettings};
 pub use drift::DriftFrame;
 pub use heading::{HeadingLaw, HeadingLawSettings, SpeedLawSettings};
-pub use lnmpc::LnmpcGuidance;
+pub use lnmpc::{LnmpcGuidance, LnmpcProblemData};
 pub use los::{AlosSettings, IlosSettings, LosGuidance, PlosSettings};
 pub use lyapunov::LyapunovLaw;
 pub use projection::{ClosestPoint, LegProjection, LegSwitcher, Projection, ProjectorSettings};
