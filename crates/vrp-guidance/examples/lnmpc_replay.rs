@@ -16,10 +16,10 @@
 //! `--record-paper` the paper's formulation, Eq. 39, which `vrpg reproduce` runs beside it): at
 //! every guidance step the problem as the law builds it (`LnmpcProblemData`: χ̂, the parameters and
 //! ψ̇_d along the horizon, in the drift frame with the default settings, from the scenario's
-//! `Scenario::lnmpc_settings`) and the input applied one step before. The replay with the recording's settings must give back
-//! the applied commands (checked, printed as `replay mismatch`), so the replay sees what the
-//! closed loop saw (a mismatch above 1e-9 is an error). Each candidate (a comma-separated list of keys applied to the preset's settings:
-//! `paper`, `mode=rti`, `rti=N`, `tol=X`, `maxit=N`, `budget=US`, `cold`) is then replayed warm, in
+//! `Scenario::lnmpc_settings`) and the input applied one step before. The replay with the
+//! recording's settings must give back the applied commands (checked, printed as `replay
+//! mismatch`; above 1e-9 it is an error), so the replay sees what the closed loop saw. Each
+//! candidate (a comma-separated list of keys applied to the preset's settings: `paper`, `mode=rti`, `rti=N`, `tol=X`, `maxit=N`, `budget=US`, `cold`) is then replayed warm, in
 //! order, and compared with a tight reference solve (tol 1e-10) of each problem: `max |Δv₀|` is the
 //! largest difference of the first input.
 //!
