@@ -19,8 +19,9 @@
 //! `Scenario::lnmpc_settings`) and the input applied one step before. The replay with the
 //! recording's settings must give back the applied commands (checked, printed as `replay
 //! mismatch`; above 1e-9 it is an error), so the replay sees what the closed loop saw. Each
-//! candidate (a comma-separated list of keys applied to the preset's settings: `paper`, `mode=rti`, `rti=N`, `tol=X`, `maxit=N`, `budget=US`, `cold`) is then replayed warm, in
-//! order, and compared with a tight reference solve (tol 1e-10) of each problem: `max |Δv₀|` is the
+//! candidate (a comma-separated list of keys applied to the preset's settings: `paper`,
+//! `mode=rti`, `rti=N`, `tol=X`, `maxit=N`, `budget=US`, `cold`) is then replayed warm, in order,
+//! and compared with a tight reference solve (tol 1e-10) of each problem: `max |Δv₀|` is the
 //! largest difference of the first input.
 //!
 //! `--closed-loop` runs each candidate in closed loop instead (both presets) and prints tracking,
