@@ -9,7 +9,13 @@
 //!
 //! - LNMPC + AEKF (the paper's architecture),
 //! - LNMPC + `measured` (β̂ = atan2(v, u) of the measured ground velocity, no filter),
+//! - the default LNMPC, which predicts the sideslip as a drift from the measured ground sway and
+//!   uses no β̂ (`docs/solver.md`, "Sideslip as a drift"), for reference,
 //! - VRP-PI and AO-LOS (the paper's baselines),
+//!
+//! The first two hold β̂ as an angle (`sideslip_prediction = "angle"`, the paper's model (36)):
+//! the claim is about feeding β̂ back, and the drift prediction does not read β̂, so with it the two
+//! runs would be the same run.
 //!
 //! all with the NASMC inner loop, and reports per run: IAE of the true x_e and y_e (Sect. 6.2), the
 //! chatter indices RMS Δr_ref and RMS Δτ_N (root mean square of the step-to-step change between
@@ -19,7 +25,7 @@
 
 use crate::error::Result;
 use crate::runner::{par_map, simulate};
-use crate::study::{paper_set, ControllerSpec};
+use crate::study::{paper_set, ControllerSpec, Role};
 use serde::Serialize;
 use vrp_guidance::math::ssa;
 use vrp_guidance::metrics::MetricsSettings;
@@ -119,24 +125,35 @@ pub fn row(label: &str, sensors: &str, samples: &[Sample], iae: (f64, f64)) -> N
     }
 }
 
-/// The controllers of the comparison: the paper's three plus LNMPC with the `measured` observer.
+/// The controllers of the comparison: the paper's three with the LNMPC holding β̂ as an angle,
+/// LNMPC (angle) with the `measured` observer, and the default LNMPC (drift) for reference.
 pub fn controllers() -> Vec<ControllerSpec> {
+    const ANGLE: &str = "[guidance.lnmpc]\nsideslip_prediction = \"angle\"\n";
+    // The paper's exact formulation (drawn beside ours in the main study) is left out: its own
+    // bursts would dominate the chatter indices the claim is judged by.
     let mut v = paper_set(false);
+    v.retain(|c| c.role != Role::LnmpcPaper);
     let lnmpc = v
         .iter()
-        .find(|c| c.law == "lnmpc")
+        .find(|c| c.role == Role::Lnmpc)
         .cloned()
         .expect("the paper set has the LNMPC");
+    let mut drift = lnmpc.clone();
+    drift.label = "LNMPC (drift, default)".into();
+    drift.key = "lnmpc-drift".into();
     let mut m = lnmpc;
     m.label = "LNMPC + measured β".into();
     m.key = "lnmpc-measured".into();
     m.observer = "measured".into();
+    m.overrides = ANGLE.into();
     for c in v.iter_mut() {
-        if c.law == "lnmpc" {
+        if c.role == Role::Lnmpc {
             c.label = "LNMPC + AEKF".into();
+            c.overrides = ANGLE.into();
         }
     }
     v.insert(2, m);
+    v.insert(3, drift);
     v
 }
 
@@ -274,6 +291,37 @@ mod tests {
             rms_beta_error: None,
             held_fraction: 0.0,
         }
+    }
+
+    #[test]
+    fn controllers_are_distinct_and_the_claims_pair_differs_only_in_the_observer() {
+        let c = controllers();
+        let labels: Vec<&str> = c.iter().map(|c| c.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "VRP-PI",
+                "LNMPC + AEKF",
+                "LNMPC + measured β",
+                "LNMPC (drift, default)",
+                "AO-LOS"
+            ]
+        );
+        let keys: std::collections::BTreeSet<&str> = c.iter().map(|c| c.key.as_str()).collect();
+        assert_eq!(keys.len(), c.len());
+        let (a, m, d) = (&c[1], &c[2], &c[3]);
+        assert_eq!(
+            (a.observer.as_str(), m.observer.as_str()),
+            ("aekf", "measured")
+        );
+        assert_eq!(a.overrides, m.overrides);
+        assert!(a.overrides.contains("sideslip_prediction = \"angle\""));
+        assert!(
+            d.overrides.trim().is_empty(),
+            "the default LNMPC: {:?}",
+            d.overrides
+        );
+        assert!(c.iter().all(|c| !c.overrides.contains("formulation")));
     }
 
     #[test]
