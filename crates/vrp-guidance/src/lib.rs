@@ -19,6 +19,7 @@
 //! - [`solver`] — the LNMPC optimal control problem and its PANOC solver
 //! - [`observer`], [`guidance`], [`control`] — the three controller parts
 //! - [`system`] — the embeddable guidance system: timestamped measurements in, references out
+//! - [`navigation`] — position by dead reckoning on the ground velocity, corrected by late fixes
 //! - [`sensors`] — the simulator's sensor models (noise, rates, latency, dropout, gyro bias)
 //! - [`sim`] — the closed-loop engine (plant, current, sensors, guidance system, inner loop) and recorders
 //! - [`fault`] — fault-injection wrappers for reliability tests
@@ -38,6 +39,7 @@ pub mod guidance;
 pub mod math;
 pub mod metrics;
 pub mod model;
+pub mod navigation;
 pub mod observer;
 pub mod path;
 #[cfg(feature = "serde")]

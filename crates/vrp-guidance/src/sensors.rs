@@ -28,8 +28,15 @@
 //! The time stamp is the guidance instant: latency is not compensated, as in a loop without a
 //! navigation filter. The models are deterministic for a seed; a step allocates nothing (the delay
 //! lines are allocated once, by [`SensorSuite::new`]).
+//!
+//! With [`Navigation::Kalman`] the position handed on is instead the estimate of a
+//! [`PositionFilter`]: dead reckoning on the newest ground velocity, rotated by the newest heading,
+//! at every guidance instant, and each fix blended in at the time it was taken (its latency
+//! compensated). Its noise parameters are the channels' own (a matched filter): σ_p of the
+//! position channel, σ_v and the period of the velocity channel, σ_ψ of the heading channel.
 
-use crate::math::Rng;
+use crate::math::{body_to_ned, Rng};
+use crate::navigation::{PositionFilter, PositionFilterParams};
 use crate::system::Measurement;
 use crate::ConfigError;
 use std::collections::VecDeque;
@@ -63,7 +70,22 @@ impl ChannelModel {
     }
 }
 
-/// The four channels of [`SensorSuite`], SI units.
+/// How the position handed to the guidance system is formed from the fixes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Navigation {
+    /// The newest fix, held until the next (zero-order hold; the paper's loop has no navigation
+    /// filter). The default.
+    #[default]
+    Hold,
+    /// A [`PositionFilter`]: dead reckoning on the measured ground velocity and heading between
+    /// fixes, each fix blended in by a Kalman gain at the time it was taken (module docs). Without
+    /// a ground velocity it hands on the fix itself.
+    Kalman,
+}
+
+/// The four channels of [`SensorSuite`], SI units, and how the position is formed from its fixes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorModels {
     /// `x`, `y` (m).
@@ -74,6 +96,8 @@ pub struct SensorModels {
     pub velocity: ChannelModel,
     /// `r` (rad/s).
     pub yaw_rate: ChannelModel,
+    /// The position handed on: the newest fix, or a navigation filter's estimate.
+    pub navigation: Navigation,
 }
 
 impl SensorModels {
@@ -86,6 +110,7 @@ impl SensorModels {
             heading: c,
             velocity: c,
             yaw_rate: c,
+            navigation: Navigation::Hold,
         }
     }
 }
@@ -215,6 +240,7 @@ pub struct SensorSuite {
     velocity: Channel,
     yaw_rate: Channel,
     stale_after: f64,
+    navigation: Option<PositionFilter>,
 }
 
 /// Largest noise standard deviations (and yaw-rate bias magnitude) accepted by the core, per
@@ -263,6 +289,20 @@ impl SensorSuite {
                 channel_seed(seed, 3),
             )?,
             stale_after,
+            navigation: match models.navigation {
+                Navigation::Hold => None,
+                // measure() runs at most once per plant step, so the fix latency in plant steps
+                // (+ 2) bounds the propagation times a late fix can fall between.
+                Navigation::Kalman => Some(PositionFilter::new(
+                    PositionFilterParams {
+                        fix_sigma: models.position.sigma,
+                        velocity_sigma: models.velocity.sigma,
+                        heading_sigma: models.heading.sigma,
+                        velocity_period: models.velocity.period,
+                    },
+                    (models.position.latency / plant_dt).round() as usize + 2,
+                )?),
+            },
         })
     }
 
@@ -272,6 +312,9 @@ impl SensorSuite {
         self.heading.reset();
         self.velocity.reset();
         self.yaw_rate.reset();
+        if let Some(f) = self.navigation.as_mut() {
+            f.reset();
+        }
     }
 
     /// Sample the true pose `eta` and ground velocity `nu` at plant step `step` (time `t`, s). Call
@@ -294,6 +337,30 @@ impl SensorSuite {
         ] {
             c.deliver(step);
         }
+        if let Some(f) = self.navigation.as_mut() {
+            // The filter runs on the velocity samples' own times (a DVL sample is `latency` old when
+            // it arrives): rotated by the heading at that time, taken back from the newest heading
+            // on the newest yaw rate; the estimate handed on is extrapolated to `t`.
+            let v_ned = match (self.velocity.newest, self.heading.newest) {
+                (Some(v), Some(h)) => {
+                    let r = self.yaw_rate.newest.map_or(0.0, |r| r.value[0]);
+                    Some((v.t, body_to_ned(h.value[0] - r * (h.t - v.t), v.value)))
+                }
+                _ => None,
+            };
+            match v_ned {
+                Some((t_v, v)) => f.propagate(t_v, v),
+                None => f.propagate(t, [0.0; 2]),
+            }
+            if let (true, Some(p)) = (self.position.fresh, self.position.newest) {
+                if v_ned.is_none() {
+                    // Nothing to dead-reckon on yet: the fix itself is the estimate.
+                    f.reset();
+                    f.propagate(t, [0.0; 2]);
+                }
+                f.correct(p.t, p.value);
+            }
+        }
         let any =
             self.position.fresh || self.heading.fresh || self.velocity.fresh || self.yaw_rate.fresh;
         let (p, h) = (self.position.newest?, self.heading.newest?);
@@ -301,10 +368,15 @@ impl SensorSuite {
             return None;
         }
         let fresh = |c: &Channel| c.newest.filter(|_| c.fresh).map(|r| r.value);
+        let [x, y] = self
+            .navigation
+            .as_ref()
+            .and_then(|f| f.estimate_at(t))
+            .unwrap_or([p.value[0], p.value[1]]);
         Some(Measurement {
             t,
-            x: p.value[0],
-            y: p.value[1],
+            x,
+            y,
             // Wrapped by the guidance system (left as is when already in [−π, π)).
             psi: h.value[0],
             ground_velocity: fresh(&self.velocity),
@@ -334,6 +406,9 @@ pub struct SensorConfig {
     pub velocity: VelocitySensor,
     /// Yaw rate `r`.
     pub yaw_rate: YawRateSensor,
+    /// The position handed on between fixes: `"hold"` (default, the newest fix) or `"kalman"`
+    /// (dead reckoning on the DVL and heading, fixes blended in: [`Navigation`]).
+    pub navigation: Navigation,
 }
 
 /// Position channel (GNSS / USBL class). Defaults: 1 Hz, σ = 0.7 m per axis (≈ 1 m horizontal
@@ -488,6 +563,7 @@ impl SensorConfig {
                 latency: r.latency,
                 dropout: r.dropout,
             },
+            navigation: self.navigation,
         }
     }
 

@@ -7,7 +7,7 @@
 
 use vrp_guidance::math::ssa;
 use vrp_guidance::scenario::Scenario;
-use vrp_guidance::sensors::{ChannelModel, SensorConfig, SensorModels};
+use vrp_guidance::sensors::{ChannelModel, Navigation, SensorConfig, SensorModels};
 use vrp_guidance::sim::{MemoryRecorder, RunSummary, Sample, Simulation};
 
 /// Scenario (ii) with the Lyapunov law (cheap), `seconds` long, sensors `models`.
@@ -130,6 +130,7 @@ fn periods_and_latencies_deliver_the_true_value_of_the_sampling_instant() {
         heading: channel(0.1, 0.0, 0.0, 0.0),
         velocity: channel(0.1, 0.0, 0.1, 0.0),
         yaw_rate: channel(0.5, 0.0, 0.0, 0.0),
+        navigation: Default::default(),
     };
     let (s, summary) = run(Some(m), 0, 30.0);
     // Rows are 0.1 s apart: row k is t = k/10.
@@ -268,4 +269,103 @@ fn sensor_fields_are_validated_naming_the_field() {
         },
         plain
     );
+}
+
+#[test]
+fn perfect_channels_behind_the_navigation_filter_reproduce_ideal_sensors() {
+    // σ = 0 everywhere: the filter's gain is 1, each fix is taken as it is, and the run is the ideal
+    // one up to the rounding of p̂ = (z − d) + d.
+    let (ideal, _) = run(None, 0, 60.0);
+    let models = SensorModels {
+        navigation: Navigation::Kalman,
+        ..SensorModels::ideal(0.1)
+    };
+    let (filtered, _) = run(Some(models), 0, 60.0);
+    assert_eq!(ideal.len(), filtered.len());
+    for (a, b) in ideal.iter().zip(&filtered) {
+        let m = b.measured.expect("a measurement at every guidance instant");
+        assert!(
+            (m.x - b.eta[0]).abs() < 1e-9 && (m.y - b.eta[1]).abs() < 1e-9,
+            "t = {}",
+            b.t
+        );
+        for i in 0..3 {
+            assert!(
+                (a.eta[i] - b.eta[i]).abs() < 1e-8,
+                "t = {}: {:?} vs {:?}",
+                a.t,
+                a.eta,
+                b.eta
+            );
+        }
+    }
+}
+
+/// RMS per axis of the position handed on minus the true one, over `t ≥ from`.
+fn position_error_rms(samples: &[Sample], from: f64) -> f64 {
+    let e: Vec<f64> = samples
+        .iter()
+        .filter(|s| s.t >= from)
+        .filter_map(|s| {
+            s.measured
+                .map(|m| (m.x - s.eta[0]).powi(2) + (m.y - s.eta[1]).powi(2))
+        })
+        .collect();
+    (e.iter().sum::<f64>() / (2.0 * e.len() as f64)).sqrt()
+}
+
+#[test]
+fn the_navigation_filter_brings_the_position_error_to_the_riccati_prediction() {
+    // The realistic sensors (1 Hz fixes, σ_p = 0.7 m, 0.1 s late, 2 % lost; DVL σ_v = 0.01 m/s at
+    // 10 Hz, 0.05 s late, 2 % lost; heading σ_ψ = 0.2°) on scenario (ii), 370 s, six sensor seeds.
+    let realistic = SensorConfig::realistic().models();
+    let kalman = SensorModels {
+        navigation: Navigation::Kalman,
+        ..realistic
+    };
+    let from = 100.0;
+    let seeds = 1..=6u64;
+    let pooled = |m: SensorModels| {
+        let ms: f64 = seeds
+            .clone()
+            .map(|seed| position_error_rms(&run(Some(m), seed, 370.0).0, from).powi(2))
+            .sum();
+        (ms / seeds.clone().count() as f64).sqrt()
+    };
+    let (e_hold, e_kf) = (pooled(realistic), pooled(kalman));
+    // The prediction, derived independently of the filter's code: per axis the estimate's error is
+    // a random walk of intensity q = (σ_v² + U² σ_ψ²)·T_v (U ≈ 1 m/s the vehicle's speed) observed
+    // by a fix of variance R = σ_p² once a second, so the scalar Riccati recursion from P = R at
+    // the first fix, P⁻ = P⁺ + q·1 s, P⁺ = P⁻R/(P⁻ + R), gives the error variance at every fix; its
+    // mean over [from, 370 s] (between P⁺ and P⁻) is the expected mean squared error there.
+    // The bounds: one run's error is correlated over ≈ √(R/q) ≈ 200 s, so 270 s of it is worth
+    // about 1.5 independent samples per axis: six seeds × two axes give a χ² variable of ≈ 18
+    // degrees of freedom, whose 0.1 % and 99.9 % quantiles are 0.33 and 2.3 times its mean: RMS
+    // within [0.5, 1.6] × the prediction. (Over 30 seeds the filter gives 0.057 m against the
+    // prediction's 0.056 m; without the compensation of the DVL's 0.05 s latency it gave 0.073 m, with
+    // a wrong heading rotation metres; the zero-order hold gives σ_p itself.)
+    let (r, q) = (
+        0.7_f64.powi(2),
+        (0.01_f64.powi(2) + 0.2_f64.to_radians().powi(2)) * 0.1,
+    );
+    let (mut p, mut sum, mut n) = (r, 0.0, 0);
+    for k in 1..370 {
+        let p_minus = p + q;
+        p = p_minus * r / (p_minus + r);
+        if k as f64 >= from {
+            sum += (p + p_minus) / 2.0;
+            n += 1;
+        }
+    }
+    let predicted = (sum / n as f64).sqrt();
+    println!(
+        "RMS position error per axis over t >= {from} s, six seeds: hold {e_hold:.3} m, \
+         filter {e_kf:.3} m, predicted {predicted:.3} m"
+    );
+    assert!(
+        e_kf >= 0.5 * predicted && e_kf <= 1.6 * predicted,
+        "filtered {e_kf} m vs predicted {predicted} m"
+    );
+    // The zero-order hold hands on the fix noise itself (σ_p per axis) plus the motion since it.
+    assert!(e_hold >= 0.7, "hold {e_hold} m");
 }

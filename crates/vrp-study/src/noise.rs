@@ -4,8 +4,9 @@
 //! high-frequency oscillations that may arise from directly feeding back β = atan(v/u)". With ideal
 //! sensors the claim cannot be tested (atan2(v, u) of the true velocity *is* β). This comparison
 //! runs scenario (ii) with the documented realistic sensors (preset `paper-varying-current-noisy`,
-//! `docs/sensors.md`), with only the velocity and yaw-rate sensors noisy, and, for reference, with
-//! ideal sensors ([`CONDITIONS`]), for
+//! `docs/sensors.md`), with only the velocity and yaw-rate sensors noisy, with the realistic
+//! sensors behind the navigation filter (`[sensors] navigation = "kalman"`), and, for reference,
+//! with ideal sensors ([`CONDITIONS`]), for
 //!
 //! - LNMPC + AEKF (the paper's architecture),
 //! - LNMPC + `measured` (β̂ = atan2(v, u) of the measured ground velocity, no filter),
@@ -30,7 +31,7 @@ use serde::Serialize;
 use vrp_guidance::math::ssa;
 use vrp_guidance::metrics::MetricsSettings;
 use vrp_guidance::scenario::Scenario;
-use vrp_guidance::sensors::{HeadingSensor, PositionSensor};
+use vrp_guidance::sensors::{HeadingSensor, Navigation, PositionSensor};
 use vrp_guidance::sim::Sample;
 
 /// Chatter and estimation errors are taken from this time on (s): after the initial transient
@@ -193,8 +194,10 @@ pub fn claim_verdict(aekf: &NoiseRow, measured: &NoiseRow) -> String {
 /// The sensor conditions of the comparison, in report order: `noisy` (the preset
 /// `paper-varying-current-noisy`, every channel at its documented default), `velocity-noise` (only
 /// the ground-velocity and yaw-rate channels noisy, position and heading perfect at 10 Hz: isolates
-/// the signal the paper's claim is about), `ideal` (the paper's setting).
-pub const CONDITIONS: [&str; 3] = ["noisy", "velocity-noise", "ideal"];
+/// the signal the paper's claim is about), `noisy-kalman` (the same sensors as `noisy`, the position
+/// handed on by the navigation filter, `[sensors] navigation = "kalman"`), `ideal` (the paper's
+/// setting).
+pub const CONDITIONS: [&str; 4] = ["noisy", "velocity-noise", "noisy-kalman", "ideal"];
 
 fn condition(name: &str) -> Result<Scenario> {
     let e = |e: vrp_guidance::ConfigError| crate::invalid!("{e}");
@@ -214,6 +217,11 @@ fn condition(name: &str) -> Result<Scenario> {
                 latency: 0.0,
                 dropout: 0.0,
             };
+            s
+        }
+        "noisy-kalman" => {
+            let mut s = Scenario::preset("paper-varying-current-noisy").map_err(e)?;
+            s.sensors.navigation = Navigation::Kalman;
             s
         }
         _ => Scenario::preset("paper-varying-current").map_err(e)?,

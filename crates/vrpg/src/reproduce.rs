@@ -317,7 +317,7 @@ pub fn write_study(
     let noise = if with_noise {
         if progress_on {
             crate::note!(
-                "reproduce: noisy-sensor comparison (scenario (ii): noisy, velocity-noise, ideal sensors)"
+                "reproduce: noisy-sensor comparison (scenario (ii): noisy, velocity-noise, noisy-kalman, ideal sensors)"
             );
         }
         let n = vrp_study::noise::run(study.settings.seed, Some(study.settings.duration), jobs)?;
