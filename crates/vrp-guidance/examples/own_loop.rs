@@ -11,8 +11,13 @@
 //! proportional speed / yaw-rate loop with feed-forward of the damping. The guidance system is the
 //! paper's (LNMPC, Eq. 39, with the AEKF sideslip observer, Eq. 25) built from the
 //! `paper-varying-current` preset, i.e. the circle of radius 30 m about the origin at U_d = 0.5 m/s.
+//!
+//! Between the sensors and the guidance system sits, optionally, the crate's navigation filter
+//! ([`PositionFilter`]: dead reckoning on the DVL between fixes, each fix blended in; docs/sensors.md,
+//! "Navigation filter"). `main` runs the loop both ways and prints what the filter changes.
 
-use vrp_guidance::math::Rng;
+use vrp_guidance::math::{body_to_ned, Rng};
+use vrp_guidance::navigation::{PositionFilter, PositionFilterParams};
 use vrp_guidance::scenario::Scenario;
 use vrp_guidance::system::Measurement;
 
@@ -50,9 +55,17 @@ impl MyBoat {
     }
 }
 
-/// Runs `seconds` of the loop; returns the distances of the true position from the circle, one per
-/// guidance step.
-fn run(seconds: f64) -> Vec<f64> {
+/// What one run of the loop gives, one entry per guidance step.
+struct Run {
+    /// Distance of the true position from the circle (m).
+    distance: Vec<f64>,
+    /// Surge-speed reference (m/s).
+    u_ref: Vec<f64>,
+}
+
+/// Runs `seconds` of the loop, the position fixes handed on as they are (held between fixes) or,
+/// with `filtered`, through the navigation filter.
+fn run(seconds: f64, filtered: bool) -> Run {
     let scenario = Scenario::preset("paper-varying-current").expect("preset");
     let mut guidance = scenario.build_guidance_system().expect("valid scenario");
     let mut boat = MyBoat {
@@ -64,19 +77,51 @@ fn run(seconds: f64) -> Vec<f64> {
     };
     let mut rng = Rng::new(42);
     let (dt, h) = (0.1, 0.01); // guidance period, plant step (s)
-    let mut fix = (boat.x, boat.y);
-    let mut distances = Vec::new();
+                               // The filter's noise model is the sensors' (below); it keeps 4 past times for late fixes.
+    let mut nav = PositionFilter::new(
+        PositionFilterParams {
+            fix_sigma: 0.5,
+            velocity_sigma: 0.01,
+            heading_sigma: 0.3_f64.to_radians(),
+            velocity_period: 0.1,
+        },
+        4,
+    )
+    .expect("valid filter parameters");
+    let mut fix = [boat.x, boat.y];
+    let mut v_ned = [0.0; 2];
+    let mut out_run = Run {
+        distance: Vec::new(),
+        u_ref: Vec::new(),
+    };
     for k in 0..(seconds / dt).round() as usize {
         let t = k as f64 * dt;
         // Sensors: a new position fix once a second, held in between.
-        if k % 10 == 0 {
-            fix = (boat.x + 0.5 * rng.normal(), boat.y + 0.5 * rng.normal());
+        let new_fix = k % 10 == 0;
+        if new_fix {
+            fix = [boat.x + 0.5 * rng.normal(), boat.y + 0.5 * rng.normal()];
         }
         let psi = boat.psi + 0.3_f64.to_radians() * rng.normal();
-        let mut m = Measurement::pose(t, fix.0, fix.1, psi).with_yaw_rate(boat.r);
         let [u, v] = boat.ground_velocity();
-        if rng.uniform() > 0.05 {
-            m = m.with_ground_velocity(u + 0.01 * rng.normal(), v + 0.01 * rng.normal());
+        let dvl =
+            (rng.uniform() > 0.05).then(|| [u + 0.01 * rng.normal(), v + 0.01 * rng.normal()]);
+        // Navigation: dead-reckon on the DVL (the last ping again when one is lost), then blend
+        // in the fix; or hand the held fix on.
+        let position = if filtered {
+            if let Some(g) = dvl {
+                v_ned = body_to_ned(psi, g);
+            }
+            nav.propagate(t, v_ned);
+            if new_fix {
+                nav.correct(t, fix);
+            }
+            nav.estimate().expect("a fix at t = 0")
+        } else {
+            fix
+        };
+        let mut m = Measurement::pose(t, position[0], position[1], psi).with_yaw_rate(boat.r);
+        if let Some([u, v]) = dvl {
+            m = m.with_ground_velocity(u, v);
         }
         // Guidance: measurements in, references out (a lost DVL ping is simply left out).
         let out = guidance.step(&m).expect("no component failure");
@@ -87,31 +132,56 @@ fn run(seconds: f64) -> Vec<f64> {
             let tn = MyBoat::D_R * r_ref + 20.0 * (r_ref - boat.r);
             boat.step(tx.clamp(-40.0, 40.0), tn.clamp(-5.0, 5.0), h);
         }
-        distances.push((boat.x.hypot(boat.y) - 30.0).abs());
+        out_run.distance.push((boat.x.hypot(boat.y) - 30.0).abs());
+        out_run.u_ref.push(u_ref);
     }
-    distances
+    out_run
+}
+
+/// Mean and largest distance from the circle, and RMS step-to-step change of u_ref, over the last
+/// 60 s.
+fn last_minute(r: &Run) -> (f64, f64, f64) {
+    let d = &r.distance[r.distance.len() - 600..];
+    let u = &r.u_ref[r.u_ref.len() - 601..];
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let max = d.iter().cloned().fold(0.0, f64::max);
+    let du = (u.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / 600.0).sqrt();
+    (mean, max, du)
 }
 
 fn main() {
-    let d = run(300.0);
-    let last = &d[d.len() - 600..];
-    let mean = last.iter().sum::<f64>() / last.len() as f64;
-    let max = last.iter().cloned().fold(0.0, f64::max);
-    println!(
-        "distance from the circle over the last 60 s: mean {mean:.2} m, max {max:.2} m (start: {:.1} m)",
-        d[0]
-    );
+    for (name, filtered) in [("fixes held", false), ("navigation filter", true)] {
+        let r = run(300.0, filtered);
+        let (mean, max, du) = last_minute(&r);
+        println!(
+            "{name}: distance from the circle over the last 60 s: mean {mean:.2} m, max {max:.2} m \
+             (start: {:.1} m); RMS step change of u_ref {du:.4} m/s",
+            r.distance[0]
+        );
+    }
 }
 
 #[test]
 fn reaches_the_path_and_stays_on_it() {
-    let d = run(200.0);
-    assert!(d[0] > 9.0, "starts 10 m inside the circle");
-    let last = &d[d.len() - 600..];
-    let mean = last.iter().sum::<f64>() / last.len() as f64;
-    let max = last.iter().cloned().fold(0.0, f64::max);
+    let mut du = [0.0; 2];
+    for filtered in [false, true] {
+        let r = run(200.0, filtered);
+        assert!(r.distance[0] > 9.0, "starts 10 m inside the circle");
+        let (mean, max, d) = last_minute(&r);
+        assert!(
+            mean < 0.5 && max < 1.5,
+            "filtered {filtered}, last 60 s: mean {mean} m, max {max} m"
+        );
+        du[filtered as usize] = d;
+    }
+    // Held fixes jump by ≈ √2·σ_p = 0.7 m once a second; through the filter the estimate moves by
+    // the gain times the innovation, K ≈ √(q/R) ≈ 0.01 per fix here (q = σ_v²·T_v per second,
+    // R = σ_p²), so the position input's jumps, and the commands they cause, are ~ 100× smaller:
+    // at least 10× is required.
     assert!(
-        mean < 0.5 && max < 1.5,
-        "last 60 s: mean {mean} m, max {max} m"
+        du[1] < du[0] / 10.0,
+        "RMS du_ref: held {} vs filtered {}",
+        du[0],
+        du[1]
     );
 }
