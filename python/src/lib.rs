@@ -12,6 +12,9 @@ use pyo3::types::{PyBool, PyByteArray, PyDict, PyFloat, PyInt, PyList, PyString,
 use std::sync::Mutex;
 use vrp_guidance::control::{InnerLoop as CoreInnerLoop, InnerLoopContext};
 use vrp_guidance::metrics::MetricsSettings;
+use vrp_guidance::navigation::{
+    PositionFilter as CorePositionFilter, PositionFilterParams as CorePositionFilterParams,
+};
 use vrp_guidance::scenario::Scenario as CoreScenario;
 use vrp_guidance::system::{
     GuidanceSystem as CoreSystem, Measurement, MeasurementStatus, Output, VelocitySource,
@@ -800,12 +803,96 @@ impl InnerLoop {
     }
 }
 
+/// The navigation filter (docs/sensors.md, "Navigation filter"): the horizontal position by dead
+/// reckoning on the measured ground velocity, corrected by position fixes that may arrive late.
+#[pyclass(module = "vrp_guidance._core", name = "PositionFilter")]
+struct PositionFilter {
+    inner: Mutex<CorePositionFilter>,
+}
+
+#[pymethods]
+impl PositionFilter {
+    /// A filter for fixes of standard deviation `fix_sigma` (m per axis) and a ground velocity of
+    /// standard deviation `velocity_sigma` (m/s per axis) sampled every `velocity_period` (s),
+    /// rotated into NED by a heading of standard deviation `heading_sigma` (rad); `history_len`
+    /// past propagation times are kept for late fixes.
+    #[new]
+    #[pyo3(signature = (fix_sigma, velocity_sigma, heading_sigma, velocity_period, history_len=16))]
+    fn new(
+        fix_sigma: f64,
+        velocity_sigma: f64,
+        heading_sigma: f64,
+        velocity_period: f64,
+        history_len: usize,
+    ) -> PyResult<Self> {
+        let f = CorePositionFilter::new(
+            CorePositionFilterParams {
+                fix_sigma,
+                velocity_sigma,
+                heading_sigma,
+                velocity_period,
+            },
+            history_len,
+        )
+        .map_err(value_err)?;
+        Ok(Self {
+            inner: Mutex::new(f),
+        })
+    }
+
+    /// The filter `[sensors] navigation = "kalman"` runs for `scenario`'s sensor channels.
+    #[staticmethod]
+    fn from_scenario(scenario: &Scenario) -> PyResult<Self> {
+        let s = &scenario.inner;
+        let f = s
+            .sensors
+            .models()
+            .position_filter(s.rates.plant_dt)
+            .map_err(value_err)?;
+        Ok(Self {
+            inner: Mutex::new(f),
+        })
+    }
+
+    /// Dead-reckon to time `t` (s), where the NED ground velocity is `velocity_ned = (v_N, v_E)`
+    /// (m/s; trapezoidal rule since the previous call).
+    fn propagate(&self, t: f64, velocity_ned: (f64, f64)) {
+        lock(&self.inner).propagate(t, [velocity_ned.0, velocity_ned.1]);
+    }
+
+    /// Blend in the fix `z = (x, y)` (m, NED) taken at `t_fix` (s).
+    fn correct(&self, t_fix: f64, z: (f64, f64)) {
+        lock(&self.inner).correct(t_fix, [z.0, z.1]);
+    }
+
+    /// The estimate `(x, y)` (m) at the newest propagation time, `None` before the first fix.
+    fn estimate(&self) -> Option<(f64, f64)> {
+        lock(&self.inner).estimate().map(|p| (p[0], p[1]))
+    }
+
+    /// The estimate extrapolated to time `t` (s) on the newest velocity, `None` before the first fix.
+    fn estimate_at(&self, t: f64) -> Option<(f64, f64)> {
+        lock(&self.inner).estimate_at(t).map(|p| (p[0], p[1]))
+    }
+
+    /// The estimate's variance per axis (m²), `None` before the first fix.
+    fn variance(&self) -> Option<f64> {
+        lock(&self.inner).variance()
+    }
+
+    /// Forget everything: the next fix becomes the estimate.
+    fn reset(&self) {
+        lock(&self.inner).reset();
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<Job>()?;
     m.add_class::<GuidanceSystem>()?;
     m.add_class::<InnerLoop>()?;
+    m.add_class::<PositionFilter>()?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(preset_descriptions, m)?)?;
     m.add_function(wrap_pyfunction!(components, m)?)?;

@@ -17,7 +17,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from ._core import CSV_COLUMNS, GuidanceSystem, InnerLoop, Job, Scenario
+from ._core import CSV_COLUMNS, GuidanceSystem, InnerLoop, Job, PositionFilter, Scenario
 
 __version__: str = _core.__version__
 
@@ -30,6 +30,7 @@ __all__ = [
     "GuidanceSystem",
     "InnerLoop",
     "Job",
+    "PositionFilter",
     "Run",
     "Scenario",
     "campaign",

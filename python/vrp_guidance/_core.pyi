@@ -111,6 +111,37 @@ class InnerLoop:
     def dt(self) -> float:
         """Its period, ``rates.inner_dt`` (s)."""
 
+class PositionFilter:
+    """The navigation filter (``docs/sensors.md``, "Navigation filter"): the horizontal position by dead
+    reckoning on the measured ground velocity, each position fix blended in by a Kalman gain at the time
+    it was taken."""
+
+    def __init__(
+        self,
+        fix_sigma: float,
+        velocity_sigma: float,
+        heading_sigma: float,
+        velocity_period: float,
+        history_len: int = 16,
+    ) -> None:
+        """Fix noise ``fix_sigma`` (m per axis), ground-velocity noise ``velocity_sigma`` (m/s per axis)
+        per sample of period ``velocity_period`` (s), heading noise ``heading_sigma`` (rad);
+        ``history_len`` past propagation times kept for late fixes. ``ValueError`` names a bad field."""
+    @staticmethod
+    def from_scenario(scenario: Scenario) -> PositionFilter:
+        """The filter ``[sensors] navigation = "kalman"`` runs for the scenario's sensor channels."""
+    def propagate(self, t: float, velocity_ned: Tuple[float, float]) -> None:
+        """Dead-reckon to ``t`` (s), where the NED ground velocity is ``velocity_ned`` (m/s)."""
+    def correct(self, t_fix: float, z: Tuple[float, float]) -> None:
+        """Blend in the fix ``z = (x, y)`` (m, NED) taken at ``t_fix`` (s)."""
+    def estimate(self) -> Optional[Tuple[float, float]]:
+        """``(x, y)`` (m) at the newest propagation time; ``None`` before the first fix."""
+    def estimate_at(self, t: float) -> Optional[Tuple[float, float]]:
+        """The estimate extrapolated to ``t`` (s) on the newest velocity."""
+    def variance(self) -> Optional[float]:
+        """The estimate's variance per axis (m²)."""
+    def reset(self) -> None: ...
+
 def presets() -> List[str]: ...
 def preset_descriptions() -> List[Tuple[str, str]]: ...
 def components() -> Dict[str, Dict[str, str]]: ...

@@ -101,6 +101,21 @@ pub struct SensorModels {
 }
 
 impl SensorModels {
+    /// The navigation filter matched to these channels (σ_p of the position, σ_v and the period
+    /// of the velocity, σ_ψ of the heading), its delay line long enough for the position's latency
+    /// when it is run at most once per plant step `plant_dt` (s): what [`Navigation::Kalman`] runs.
+    pub fn position_filter(&self, plant_dt: f64) -> Result<PositionFilter, ConfigError> {
+        PositionFilter::new(
+            PositionFilterParams {
+                fix_sigma: self.position.sigma,
+                velocity_sigma: self.velocity.sigma,
+                heading_sigma: self.heading.sigma,
+                velocity_period: self.velocity.period,
+            },
+            (self.position.latency / plant_dt).round() as usize + 2,
+        )
+    }
+
     /// Every channel perfect and sampled at `period` (s): with `period` = the guidance period this
     /// reproduces ideal sensors exactly (tested).
     pub fn ideal(period: f64) -> Self {
@@ -293,15 +308,7 @@ impl SensorSuite {
                 Navigation::Hold => None,
                 // measure() runs at most once per plant step, so the fix latency in plant steps
                 // (+ 2) bounds the propagation times a late fix can fall between.
-                Navigation::Kalman => Some(PositionFilter::new(
-                    PositionFilterParams {
-                        fix_sigma: models.position.sigma,
-                        velocity_sigma: models.velocity.sigma,
-                        heading_sigma: models.heading.sigma,
-                        velocity_period: models.velocity.period,
-                    },
-                    (models.position.latency / plant_dt).round() as usize + 2,
-                )?),
+                Navigation::Kalman => Some(models.position_filter(plant_dt)?),
             },
         })
     }
