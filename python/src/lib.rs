@@ -13,6 +13,7 @@ use std::sync::Mutex;
 use vrp_guidance::control::{InnerLoop as CoreInnerLoop, InnerLoopContext};
 use vrp_guidance::metrics::MetricsSettings;
 use vrp_guidance::navigation::{
+    HeadingFilter as CoreHeadingFilter, HeadingFilterParams as CoreHeadingFilterParams,
     PositionFilter as CorePositionFilter, PositionFilterParams as CorePositionFilterParams,
 };
 use vrp_guidance::scenario::Scenario as CoreScenario;
@@ -886,6 +887,90 @@ impl PositionFilter {
     }
 }
 
+/// The gyro-aided heading filter (docs/sensors.md, "Navigation filter"): a rate gyro integrated, a
+/// compass blended in, the gyro's constant bias estimated.
+#[pyclass(module = "vrp_guidance._core", name = "HeadingFilter")]
+struct HeadingFilter {
+    inner: Mutex<CoreHeadingFilter>,
+}
+
+#[pymethods]
+impl HeadingFilter {
+    /// A filter for a compass of standard deviation `heading_sigma` (rad) and a rate gyro of
+    /// standard deviation `rate_sigma` (rad/s) sampled every `rate_period` (s), whose bias is
+    /// within `initial_bias_sigma` (rad/s) of zero.
+    #[new]
+    #[pyo3(signature = (heading_sigma, rate_sigma, rate_period, initial_bias_sigma=0.01))]
+    fn new(
+        heading_sigma: f64,
+        rate_sigma: f64,
+        rate_period: f64,
+        initial_bias_sigma: f64,
+    ) -> PyResult<Self> {
+        let f = CoreHeadingFilter::new(CoreHeadingFilterParams {
+            heading_sigma,
+            rate_sigma,
+            rate_period,
+            initial_bias_sigma,
+        })
+        .map_err(value_err)?;
+        Ok(Self {
+            inner: Mutex::new(f),
+        })
+    }
+
+    /// The filter `[sensors] navigation = "kalman"` runs for `scenario`'s sensor channels.
+    #[staticmethod]
+    fn from_scenario(scenario: &Scenario) -> PyResult<Self> {
+        let f = scenario
+            .inner
+            .sensors
+            .models()
+            .heading_filter()
+            .map_err(value_err)?;
+        Ok(Self {
+            inner: Mutex::new(f),
+        })
+    }
+
+    /// Integrate the gyro to time `t` (s), where it reads `rate` (rad/s).
+    fn propagate(&self, t: f64, rate: f64) {
+        lock(&self.inner).propagate(t, rate);
+    }
+
+    /// Blend in the compass heading `psi` (rad) read at time `t` (s).
+    fn correct(&self, t: f64, psi: f64) {
+        let mut f = lock(&self.inner);
+        f.advance(t);
+        f.correct(t, psi);
+    }
+
+    /// The heading estimate (rad, wrapped), `None` before the first compass reading.
+    fn estimate(&self) -> Option<f64> {
+        lock(&self.inner).estimate()
+    }
+
+    /// The heading at time `t` (s) on the newest bias-corrected rate.
+    fn estimate_at(&self, t: f64) -> Option<f64> {
+        lock(&self.inner).estimate_at(t)
+    }
+
+    /// The estimated gyro bias (rad/s).
+    fn bias(&self) -> Option<f64> {
+        lock(&self.inner).bias()
+    }
+
+    /// The heading's variance (rad²).
+    fn variance(&self) -> Option<f64> {
+        lock(&self.inner).variance()
+    }
+
+    /// Forget everything: the next compass reading becomes the estimate.
+    fn reset(&self) {
+        lock(&self.inner).reset();
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
@@ -893,6 +978,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<GuidanceSystem>()?;
     m.add_class::<InnerLoop>()?;
     m.add_class::<PositionFilter>()?;
+    m.add_class::<HeadingFilter>()?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(preset_descriptions, m)?)?;
     m.add_function(wrap_pyfunction!(components, m)?)?;

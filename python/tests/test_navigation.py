@@ -87,3 +87,51 @@ def test_from_scenario_uses_the_sensor_channels_and_bad_values_name_the_field():
         vg.PositionFilter(0.7, 0.01, 0.0, 0.0)
     with pytest.raises(ValueError, match="navigation.fix_sigma"):
         vg.PositionFilter(float("nan"), 0.01, 0.0, 0.1)
+
+
+def reference_heading_filter(times, rates, compass, heading_sigma, rate_sigma, period, bias_sigma):
+    """The two-state (heading, gyro bias) filter of the module docs, re-typed with numpy matrices."""
+    x, P, out, r_prev = None, None, [], rates[0]
+    R = heading_sigma**2
+    for k, t in enumerate(times):
+        r = rates[k]
+        if x is not None and k > 0:
+            dt = t - times[k - 1]
+            F = np.array([[1.0, -dt], [0.0, 1.0]])
+            x = np.array([x[0] + (0.5 * (r_prev + r) - x[1]) * dt, x[1]])
+            Q = np.diag([rate_sigma**2 * period * dt + ((r - r_prev) * dt) ** 2 / 12.0, 0.0])
+            P = F @ P @ F.T + Q
+        r_prev = r
+        if x is None:
+            x, P = np.array([compass[k], 0.0]), np.diag([R, bias_sigma**2])
+        else:
+            H = np.array([[1.0, 0.0]])
+            S = (H @ P @ H.T)[0, 0] + R
+            K = (P @ H.T)[:, 0] / S
+            y = (compass[k] - x[0] + math.pi) % (2 * math.pi) - math.pi
+            x = x + K * y
+            P = (np.eye(2) - np.outer(K, H[0])) @ P
+        out.append(((x[0] + math.pi) % (2 * math.pi) - math.pi, x[1], P[0, 0]))
+    return out
+
+
+def test_the_heading_filter_is_the_retyped_two_state_filter():
+    rng = np.random.default_rng(7)
+    times = 0.1 * np.arange(3000)
+    truth = 3.0 + 0.5 * np.sin(0.05 * times) + 0.02 * times  # through ±π
+    rates = 0.025 * np.cos(0.05 * times) + 0.02 + math.radians(0.05) + math.radians(0.01) * rng.standard_normal(len(times))
+    compass = (truth + math.radians(0.2) * rng.standard_normal(len(times)) + math.pi) % (2 * math.pi) - math.pi
+    params = (math.radians(0.2), math.radians(0.01), 0.1, 0.01)
+    expect = reference_heading_filter(times, rates, compass, *params)
+    f = vg.HeadingFilter(*params)
+    assert f.estimate() is None
+    for k, t in enumerate(times):
+        f.propagate(float(t), float(rates[k]))
+        f.correct(float(t), float(compass[k]))
+        psi, bias, var = expect[k]
+        assert abs((f.estimate() - psi + math.pi) % (2 * math.pi) - math.pi) <= 1e-9, k
+        assert abs(f.bias() - bias) <= 1e-9 and abs(f.variance() - var) <= 1e-12 * (1 + var), k
+    # Not vacuous: the bias (0.05 deg/s) was learned and the estimate beats the compass.
+    assert abs(f.bias() - math.radians(0.05)) < 0.1 * math.radians(0.05)
+    err = (np.array([e[0] for e in expect[1000:]]) - truth[1000:] + math.pi) % (2 * math.pi) - math.pi
+    assert np.sqrt(np.mean(err**2)) < 0.25 * math.radians(0.2)

@@ -17,7 +17,15 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from ._core import CSV_COLUMNS, GuidanceSystem, InnerLoop, Job, PositionFilter, Scenario
+from ._core import (
+    CSV_COLUMNS,
+    GuidanceSystem,
+    HeadingFilter,
+    InnerLoop,
+    Job,
+    PositionFilter,
+    Scenario,
+)
 
 __version__: str = _core.__version__
 
@@ -28,6 +36,7 @@ __all__ = [
     "CSV_COLUMNS",
     "HORIZON_COLUMNS",
     "GuidanceSystem",
+    "HeadingFilter",
     "InnerLoop",
     "Job",
     "PositionFilter",

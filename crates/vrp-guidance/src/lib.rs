@@ -19,7 +19,7 @@
 //! - [`solver`] — the LNMPC optimal control problem and its PANOC solver
 //! - [`observer`], [`guidance`], [`control`] — the three controller parts
 //! - [`system`] — the embeddable guidance system: timestamped measurements in, references out
-//! - [`navigation`] — position by dead reckoning on the ground velocity, corrected by late fixes
+//! - [`navigation`] — navigation filters: position by dead reckoning corrected by late fixes, gyro-aided heading
 //! - [`sensors`] — the simulator's sensor models (noise, rates, latency, dropout, gyro bias)
 //! - [`sim`] — the closed-loop engine (plant, current, sensors, guidance system, inner loop) and recorders
 //! - [`fault`] — fault-injection wrappers for reliability tests

@@ -33,8 +33,20 @@
 //! Without a velocity (no DVL) there is nothing to dead-reckon on: the caller should
 //! [`PositionFilter::reset`] before each fix, which makes the estimate the fix itself.
 
+use crate::math::ssa;
 use crate::ConfigError;
 use std::collections::VecDeque;
+
+/// Both filters' `navigation.heading_sigma` (rad), in [0, 2π].
+fn validate_heading_sigma(value: f64) -> Result<(), ConfigError> {
+    ConfigError::require_in_range_unit(
+        "navigation.heading_sigma",
+        value,
+        0.0,
+        std::f64::consts::TAU,
+        "rad",
+    )
+}
 
 /// Noise parameters of [`PositionFilter`], SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,13 +78,7 @@ impl PositionFilterParams {
             10.0,
             "m/s",
         )?;
-        ConfigError::require_in_range_unit(
-            "navigation.heading_sigma",
-            self.heading_sigma,
-            0.0,
-            std::f64::consts::TAU,
-            "rad",
-        )?;
+        validate_heading_sigma(self.heading_sigma)?;
         ConfigError::require_in_range_unit(
             "navigation.velocity_period",
             self.velocity_period,
@@ -287,6 +293,163 @@ impl PositionFilter {
     }
 }
 
+/// Noise parameters of [`HeadingFilter`], SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadingFilterParams {
+    /// Standard deviation of one compass heading, σ_ψ (rad), in [0, 2π].
+    pub heading_sigma: f64,
+    /// Standard deviation of one rate-gyro sample, σ_r (rad/s), in [0, 2].
+    pub rate_sigma: f64,
+    /// Sample period of the rate gyro, T_r (s), in (0, 100].
+    pub rate_period: f64,
+    /// Standard deviation of the gyro bias before any data, σ_b0 (rad/s), in [0, 2]: how far from
+    /// zero the bias may be (0.01 rad/s = 0.57 °/s covers MEMS gyros).
+    pub initial_bias_sigma: f64,
+}
+
+impl HeadingFilterParams {
+    /// Check every field (names as `navigation.<field>`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        validate_heading_sigma(self.heading_sigma)?;
+        ConfigError::require_in_range_unit(
+            "navigation.rate_sigma",
+            self.rate_sigma,
+            0.0,
+            2.0,
+            "rad/s",
+        )?;
+        ConfigError::require_in_range_unit(
+            "navigation.rate_period",
+            self.rate_period,
+            f64::MIN_POSITIVE,
+            100.0,
+            "s",
+        )?;
+        ConfigError::require_in_range_unit(
+            "navigation.initial_bias_sigma",
+            self.initial_bias_sigma,
+            0.0,
+            2.0,
+            "rad/s",
+        )
+    }
+}
+
+/// The heading by integrating a rate gyro, corrected by a compass, with the gyro's constant bias
+/// estimated (a two-state linear Kalman filter, the usual gyro-aided heading filter; Fossen 2021,
+/// Ch. 13):
+///
+/// ```text
+/// prediction   ψ̇ = r_m − b + w,  ḃ = 0,   E[w²] = q δ(t),  q = σ_r² T_r   (trapezoidal on r_m,
+///              plus (Δr·Δt)²/12 per interval for a rate that changes by Δr within it)
+/// correction   ψ_m = ψ + e,  E[e²] = σ_ψ²;  innovation ssa(ψ_m − ψ̂)
+/// ```
+///
+/// With a fibre-optic gyro (σ_r = 0.01 °/s at 10 Hz) and a 0.2° compass the estimate's noise is about
+/// 0.014°, a fifteenth of the compass's. The first compass reading is the estimate (variance σ_ψ²),
+/// the bias starts at 0 with variance σ_b0². Angles stay wrapped to [−π, π).
+#[derive(Debug, Clone)]
+pub struct HeadingFilter {
+    params: HeadingFilterParams,
+    /// ψ̂, b̂ and their time; `None` before the first compass reading.
+    state: Option<(f64, f64, f64)>,
+    /// Covariance of (ψ, b).
+    p: [[f64; 2]; 2],
+    /// Gyro rate held since the state's time (rad/s).
+    rate: f64,
+}
+
+impl HeadingFilter {
+    /// A filter with the noise `params`.
+    pub fn new(params: HeadingFilterParams) -> Result<Self, ConfigError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            state: None,
+            p: [[0.0; 2]; 2],
+            rate: 0.0,
+        })
+    }
+
+    /// Forget everything: the next compass reading becomes the estimate.
+    pub fn reset(&mut self) {
+        self.state = None;
+        self.rate = 0.0;
+    }
+
+    /// The heading estimate (rad, wrapped) at its time, `None` before the first compass reading.
+    pub fn estimate(&self) -> Option<f64> {
+        self.state.map(|s| s.0)
+    }
+
+    /// The estimated gyro bias (rad/s), `None` before the first compass reading.
+    pub fn bias(&self) -> Option<f64> {
+        self.state.map(|s| s.1)
+    }
+
+    /// The heading's variance (rad²), `None` before the first compass reading.
+    pub fn variance(&self) -> Option<f64> {
+        self.state.map(|_| self.p[0][0])
+    }
+
+    /// The heading at time `t` (s), before or after the estimate's time, on the newest
+    /// bias-corrected rate (wrapped); `None` before the first compass reading.
+    pub fn estimate_at(&self, t: f64) -> Option<f64> {
+        self.state
+            .map(|(psi, b, t0)| ssa(psi + (self.rate - b) * (t - t0)))
+    }
+
+    /// [`HeadingFilter::propagate`] to `t` on the rate held since the last call.
+    pub fn advance(&mut self, t: f64) {
+        self.propagate(t, self.rate);
+    }
+
+    /// Integrate the gyro to time `t` (s), where it reads `rate` (rad/s): trapezoidal since the
+    /// previous call. A `t` not after the estimate's time moves nothing.
+    pub fn propagate(&mut self, t: f64, rate: f64) {
+        if let Some((psi, b, t0)) = self.state {
+            let dt = t - t0;
+            if dt > 0.0 {
+                let r = 0.5 * (self.rate + rate);
+                // P ← F P Fᵀ + Q, F = [[1, −dt], [0, 1]], Q = diag(q dt + (Δr dt)²/12, 0): the gyro's
+                // white noise, and the trapezoid's error when the rate changes by Δr at an unknown
+                // instant of the interval (a step at a uniform time: error Δr (dt/2 − τ), variance
+                // (Δr dt)²/12). Without the second term the filter trusts a gyro sampled at 10 Hz
+                // more than a manoeuvring vehicle allows and its error stops being white.
+                let [[a, c], [_, d]] = self.p;
+                let q = self.params.rate_sigma.powi(2) * self.params.rate_period * dt
+                    + ((rate - self.rate) * dt).powi(2) / 12.0;
+                let a2 = a - 2.0 * dt * c + dt * dt * d + q;
+                let c2 = c - dt * d;
+                self.p = [[a2, c2], [c2, d]];
+                self.state = Some((ssa(psi + (r - b) * dt), b, t));
+            }
+        }
+        self.rate = rate;
+    }
+
+    /// Blend in the compass heading `psi_m` (rad) read at time `t` (s; the caller propagates to it
+    /// first). The first reading (or the first after a reset) becomes the estimate.
+    pub fn correct(&mut self, t: f64, psi_m: f64) {
+        let r = self.params.heading_sigma.powi(2);
+        let Some((psi, b, t0)) = self.state else {
+            self.state = Some((ssa(psi_m), 0.0, t));
+            self.p = [[r, 0.0], [0.0, self.params.initial_bias_sigma.powi(2)]];
+            return;
+        };
+        let [[a, c], [_, d]] = self.p;
+        let s = a + r;
+        let (k0, k1) = if s > 0.0 { (a / s, c / s) } else { (1.0, 0.0) };
+        let y = ssa(psi_m - psi);
+        self.state = Some((ssa(psi + k0 * y), b + k1 * y, t0));
+        // P ← (I − K H) P, H = [1, 0], written symmetric.
+        self.p = [
+            [(1.0 - k0) * a, (1.0 - k0) * c],
+            [(1.0 - k0) * c, d - k1 * c],
+        ];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -464,5 +627,90 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("navigation.fix_sigma"));
+    }
+
+    fn heading_params() -> HeadingFilterParams {
+        HeadingFilterParams {
+            heading_sigma: 0.2_f64.to_radians(),
+            rate_sigma: 0.01_f64.to_radians(),
+            rate_period: 0.1,
+            initial_bias_sigma: 0.01,
+        }
+    }
+
+    /// A turning vehicle ψ(t) = ψ₀ + 0.5 sin(0.05 t) + 0.02 t through ±π, a gyro with `bias` and
+    /// the parameters' noise, a compass with theirs, 10 Hz: the heading errors after `from` s.
+    fn heading_run(seed: u64, bias: f64, seconds: f64, from: f64) -> (Vec<f64>, HeadingFilter) {
+        let p = heading_params();
+        let mut rng = Rng::new(seed);
+        let psi = |t: f64| 3.0 + 0.5 * (0.05 * t).sin() + 0.02 * t;
+        let r = |t: f64| 0.025 * (0.05 * t).cos() + 0.02;
+        let mut f = HeadingFilter::new(p).unwrap();
+        let mut e = Vec::new();
+        for k in 0..=(seconds * 10.0) as u32 {
+            let t = 0.1 * k as f64;
+            f.propagate(t, r(t) + bias + p.rate_sigma * rng.normal());
+            f.correct(t, ssa(psi(t) + p.heading_sigma * rng.normal()));
+            if t >= from {
+                e.push(ssa(f.estimate().unwrap() - psi(t)));
+            }
+        }
+        (e, f)
+    }
+
+    #[test]
+    fn heading_filter_learns_the_bias_and_beats_the_compass() {
+        // Steady state of the heading part with the bias known (scalar Riccati, Q = σ_r² T_r · 0.1 s per
+        // compass reading, R = σ_ψ²): P⁻ = (Q + √(Q² + 4QR))/2, P⁺ = P⁻R/(P⁻ + R); the bias state
+        // adds to it while it is being learned, so over 30 seeds the RMS error after 600 s is within
+        // [0.5, 3] × √P⁺ (≈ 0.014°), far below the compass's 0.2°.
+        let p = heading_params();
+        let q = p.rate_sigma.powi(2) * p.rate_period * 0.1;
+        let r = p.heading_sigma.powi(2);
+        let pm = (q + (q * q + 4.0 * q * r).sqrt()) / 2.0;
+        let pp = pm * r / (pm + r);
+        let bias = 0.05_f64.to_radians(); // a MEMS-class bias, 50× the realistic default
+        let mut ms = 0.0;
+        let mut n = 0;
+        for seed in 0..30 {
+            let (e, f) = heading_run(seed, bias, 1200.0, 600.0);
+            ms += e.iter().map(|x| x * x).sum::<f64>();
+            n += e.len();
+            assert!(
+                (f.bias().unwrap() - bias).abs() < 0.1 * bias,
+                "bias {} vs {bias}",
+                f.bias().unwrap()
+            );
+        }
+        let rms = (ms / n as f64).sqrt();
+        assert!(
+            rms >= 0.5 * pp.sqrt() && rms <= 3.0 * pp.sqrt(),
+            "RMS {rms} rad vs √P⁺ {}",
+            pp.sqrt()
+        );
+        assert!(rms < 0.2 * p.heading_sigma);
+    }
+
+    #[test]
+    fn heading_filter_is_exact_with_exact_sensors_through_the_wrap() {
+        let p = HeadingFilterParams {
+            heading_sigma: 0.0,
+            rate_sigma: 0.0,
+            ..heading_params()
+        };
+        let mut f = HeadingFilter::new(p).unwrap();
+        for k in 0..2000u32 {
+            let t = 0.1 * k as f64;
+            // 0.05 rad/s through ±π twice.
+            f.propagate(t, 0.05);
+            f.correct(t, ssa(3.0 + 0.05 * t));
+            assert!(
+                ssa(f.estimate().unwrap() - (3.0 + 0.05 * t)).abs() < 1e-12,
+                "t = {t}"
+            );
+            assert!(
+                ssa(f.estimate_at(t + 0.05).unwrap() - (3.0 + 0.05 * (t + 0.05))).abs() < 1e-12
+            );
+        }
     }
 }

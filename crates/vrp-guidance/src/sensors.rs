@@ -29,14 +29,17 @@
 //! navigation filter. The models are deterministic for a seed; a step allocates nothing (the delay
 //! lines are allocated once, by [`SensorSuite::new`]).
 //!
-//! With [`Navigation::Kalman`] the position handed on is instead the estimate of a
-//! [`PositionFilter`]: dead reckoning on the newest ground velocity, rotated by the newest heading,
-//! at every guidance instant, and each fix blended in at the time it was taken (its latency
-//! compensated). Its noise parameters are the channels' own (a matched filter): σ_p of the
-//! position channel, σ_v and the period of the velocity channel, σ_ψ of the heading channel.
+//! With [`Navigation::Kalman`] the pose handed on is instead that of two navigation filters: a
+//! [`PositionFilter`] (dead reckoning on the DVL samples at their own times, rotated by the compass
+//! heading, each fix blended in at the time it was taken) and a [`HeadingFilter`] (the rate gyro
+//! integrated, the compass blended in, the gyro bias estimated), both extrapolated to the guidance
+//! instant. Their noise parameters are the channels' own (a matched filter): σ_p of the position
+//! channel, σ_v and the period of the velocity channel, σ_ψ of the heading channel, σ_r and the
+//! period of the yaw-rate channel ([`SensorModels::position_filter`],
+//! [`SensorModels::heading_filter`]).
 
 use crate::math::{body_to_ned, Rng};
-use crate::navigation::{PositionFilter, PositionFilterParams};
+use crate::navigation::{HeadingFilter, HeadingFilterParams, PositionFilter, PositionFilterParams};
 use crate::system::Measurement;
 use crate::ConfigError;
 use std::collections::VecDeque;
@@ -79,9 +82,10 @@ pub enum Navigation {
     /// filter). The default.
     #[default]
     Hold,
-    /// A [`PositionFilter`]: dead reckoning on the measured ground velocity and heading between
-    /// fixes, each fix blended in by a Kalman gain at the time it was taken (module docs). Without
-    /// a ground velocity it hands on the fix itself.
+    /// Navigation filters: a [`PositionFilter`] (dead reckoning on the measured ground velocity
+    /// between fixes, each fix blended in by a Kalman gain at the time it was taken) and a
+    /// [`HeadingFilter`] (gyro integrated, compass blended in; module docs). Without a ground
+    /// velocity the fix itself is handed on, without a gyro the compass reading.
     Kalman,
 }
 
@@ -114,6 +118,18 @@ impl SensorModels {
             },
             (self.position.latency / plant_dt).round() as usize + 2,
         )
+    }
+
+    /// The gyro-aided heading filter matched to these channels (σ_ψ of the heading, σ_r and the
+    /// period of the yaw rate; the bias starts within 0.01 rad/s = 0.57 °/s): what
+    /// [`Navigation::Kalman`] runs beside the position filter.
+    pub fn heading_filter(&self) -> Result<HeadingFilter, ConfigError> {
+        HeadingFilter::new(HeadingFilterParams {
+            heading_sigma: self.heading.sigma,
+            rate_sigma: self.yaw_rate.sigma,
+            rate_period: self.yaw_rate.period,
+            initial_bias_sigma: 0.01,
+        })
     }
 
     /// Every channel perfect and sampled at `period` (s): with `period` = the guidance period this
@@ -255,7 +271,7 @@ pub struct SensorSuite {
     velocity: Channel,
     yaw_rate: Channel,
     stale_after: f64,
-    navigation: Option<PositionFilter>,
+    navigation: Option<(PositionFilter, HeadingFilter)>,
 }
 
 /// Largest noise standard deviations (and yaw-rate bias magnitude) accepted by the core, per
@@ -308,7 +324,9 @@ impl SensorSuite {
                 Navigation::Hold => None,
                 // measure() runs at most once per plant step, so the fix latency in plant steps
                 // (+ 2) bounds the propagation times a late fix can fall between.
-                Navigation::Kalman => Some(models.position_filter(plant_dt)?),
+                Navigation::Kalman => {
+                    Some((models.position_filter(plant_dt)?, models.heading_filter()?))
+                }
             },
         })
     }
@@ -319,8 +337,9 @@ impl SensorSuite {
         self.heading.reset();
         self.velocity.reset();
         self.yaw_rate.reset();
-        if let Some(f) = self.navigation.as_mut() {
-            f.reset();
+        if let Some((p, h)) = self.navigation.as_mut() {
+            p.reset();
+            h.reset();
         }
     }
 
@@ -344,10 +363,35 @@ impl SensorSuite {
         ] {
             c.deliver(step);
         }
-        if let Some(f) = self.navigation.as_mut() {
-            // The filter runs on the velocity samples' own times (a DVL sample is `latency` old when
-            // it arrives): rotated by the heading at that time, taken back from the newest heading
-            // on the newest yaw rate; the estimate handed on is extrapolated to `t`.
+        if let Some((pf, hf)) = self.navigation.as_mut() {
+            // Heading: the gyro integrated and the compass blended in, each at its sample's time
+            // (the earlier first); without a gyro the compass reading is handed on as it is.
+            let rate = self.yaw_rate.newest.filter(|_| self.yaw_rate.fresh);
+            let compass = self.heading.newest.filter(|_| self.heading.fresh);
+            let by_gyro = |hf: &mut HeadingFilter| {
+                if let Some(r) = rate {
+                    hf.propagate(r.t, r.value[0]);
+                }
+            };
+            if rate.is_some_and(|r| compass.is_none_or(|c| r.t <= c.t)) {
+                by_gyro(hf);
+            }
+            if let Some(c) = compass {
+                if self.yaw_rate.newest.is_none() {
+                    hf.reset();
+                }
+                hf.advance(c.t);
+                hf.correct(c.t, c.value[0]);
+            }
+            if rate.is_some_and(|r| compass.is_some_and(|c| r.t > c.t)) {
+                by_gyro(hf);
+            }
+            // Position: dead reckoning on the velocity samples' own times (a DVL sample is
+            // `latency` old when it arrives), rotated by the compass heading at that time (taken
+            // back from the newest one on the newest yaw rate) — the raw compass, not the filtered
+            // heading: its error is white, so dead reckoning averages it out, while the filtered
+            // heading's smaller error is correlated over the filter's time constant and would be
+            // integrated into a drift. The estimate handed on is extrapolated to `t`.
             let v_ned = match (self.velocity.newest, self.heading.newest) {
                 (Some(v), Some(h)) => {
                     let r = self.yaw_rate.newest.map_or(0.0, |r| r.value[0]);
@@ -356,16 +400,16 @@ impl SensorSuite {
                 _ => None,
             };
             match v_ned {
-                Some((t_v, v)) => f.propagate(t_v, v),
-                None => f.propagate(t, [0.0; 2]),
+                Some((t_v, v)) => pf.propagate(t_v, v),
+                None => pf.propagate(t, [0.0; 2]),
             }
             if let (true, Some(p)) = (self.position.fresh, self.position.newest) {
                 if v_ned.is_none() {
                     // Nothing to dead-reckon on yet: the fix itself is the estimate.
-                    f.reset();
-                    f.propagate(t, [0.0; 2]);
+                    pf.reset();
+                    pf.propagate(t, [0.0; 2]);
                 }
-                f.correct(p.t, p.value);
+                pf.correct(p.t, p.value);
             }
         }
         let any =
@@ -378,14 +422,19 @@ impl SensorSuite {
         let [x, y] = self
             .navigation
             .as_ref()
-            .and_then(|f| f.estimate_at(t))
+            .and_then(|(pf, _)| pf.estimate_at(t))
             .unwrap_or([p.value[0], p.value[1]]);
+        let psi = self
+            .navigation
+            .as_ref()
+            .and_then(|(_, hf)| hf.estimate_at(t))
+            .unwrap_or(h.value[0]);
         Some(Measurement {
             t,
             x,
             y,
             // Wrapped by the guidance system (left as is when already in [−π, π)).
-            psi: h.value[0],
+            psi,
             ground_velocity: fresh(&self.velocity),
             yaw_rate: fresh(&self.yaw_rate).map(|v| v[0]),
         })
@@ -413,8 +462,8 @@ pub struct SensorConfig {
     pub velocity: VelocitySensor,
     /// Yaw rate `r`.
     pub yaw_rate: YawRateSensor,
-    /// The position handed on between fixes: `"hold"` (default, the newest fix) or `"kalman"`
-    /// (dead reckoning on the DVL and heading, fixes blended in: [`Navigation`]).
+    /// The pose handed on: `"hold"` (default, the newest fix and compass reading) or `"kalman"`
+    /// (navigation filters: [`Navigation`]).
     pub navigation: Navigation,
 }
 

@@ -301,6 +301,16 @@ fn perfect_channels_behind_the_navigation_filter_reproduce_ideal_sensors() {
     }
 }
 
+/// The documented realistic sensors, with the pose held and behind the navigation filters.
+fn realistic_held_and_filtered() -> (SensorModels, SensorModels) {
+    let realistic = SensorConfig::realistic().models();
+    let kalman = SensorModels {
+        navigation: Navigation::Kalman,
+        ..realistic
+    };
+    (realistic, kalman)
+}
+
 /// RMS per axis of the position handed on minus the true one, over `t ≥ from`.
 fn position_error_rms(samples: &[Sample], from: f64) -> f64 {
     let e: Vec<f64> = samples
@@ -318,11 +328,7 @@ fn position_error_rms(samples: &[Sample], from: f64) -> f64 {
 fn the_navigation_filter_brings_the_position_error_to_the_riccati_prediction() {
     // The realistic sensors (1 Hz fixes, σ_p = 0.7 m, 0.1 s late, 2 % lost; DVL σ_v = 0.01 m/s at
     // 10 Hz, 0.05 s late, 2 % lost; heading σ_ψ = 0.2°) on scenario (ii), 370 s, six sensor seeds.
-    let realistic = SensorConfig::realistic().models();
-    let kalman = SensorModels {
-        navigation: Navigation::Kalman,
-        ..realistic
-    };
+    let (realistic, kalman) = realistic_held_and_filtered();
     let from = 100.0;
     let seeds = 1..=6u64;
     let pooled = |m: SensorModels| {
@@ -368,4 +374,30 @@ fn the_navigation_filter_brings_the_position_error_to_the_riccati_prediction() {
     );
     // The zero-order hold hands on the fix noise itself (σ_p per axis) plus the motion since it.
     assert!(e_hold >= 0.7, "hold {e_hold} m");
+}
+
+#[test]
+fn the_navigation_filter_hands_on_a_heading_better_than_the_compass() {
+    // Same runs: the heading handed on against the true one over t ≥ 100 s. The compass alone gives
+    // its noise (σ_ψ = 0.2°) plus its age at the guidance instant (the newest reading is up to one
+    // period old: 0.1 s × the yaw rate); the gyro-aided filter is claimed to halve at least the
+    // compass's noise alone (its steady state is ≈ 0.014° with the gyro's 0.01 °/s; the rest is the
+    // trapezoid between 10 Hz rate samples during manoeuvres).
+    let (realistic, kalman) = realistic_held_and_filtered();
+    let rms = |m: SensorModels| {
+        let (mut ms, mut n) = (0.0, 0);
+        for seed in 1..=6u64 {
+            for s in run(Some(m), seed, 370.0).0.iter().filter(|s| s.t >= 100.0) {
+                if let Some(mm) = s.measured {
+                    ms += ssa(mm.psi - s.eta[2]).powi(2);
+                    n += 1;
+                }
+            }
+        }
+        (ms / n as f64).sqrt().to_degrees()
+    };
+    let (held, filtered) = (rms(realistic), rms(kalman));
+    println!("RMS heading error over t >= 100 s, six seeds: compass {held:.3} deg, filter {filtered:.3} deg");
+    assert!(held >= 0.2, "compass {held} deg");
+    assert!(filtered <= 0.5 * 0.2, "filter {filtered} deg");
 }

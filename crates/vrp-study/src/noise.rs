@@ -5,7 +5,7 @@
 //! sensors the claim cannot be tested (atan2(v, u) of the true velocity *is* β). This comparison
 //! runs scenario (ii) with the documented realistic sensors (preset `paper-varying-current-noisy`,
 //! `docs/sensors.md`), with only the velocity and yaw-rate sensors noisy, with the realistic
-//! sensors behind the navigation filter (`[sensors] navigation = "kalman"`), and, for reference,
+//! sensors behind the navigation filters (`[sensors] navigation = "kalman"`), and, for reference,
 //! with ideal sensors ([`CONDITIONS`]), for
 //!
 //! - LNMPC + AEKF (the paper's architecture),
@@ -194,8 +194,8 @@ pub fn claim_verdict(aekf: &NoiseRow, measured: &NoiseRow) -> String {
 /// The sensor conditions of the comparison, in report order: `noisy` (the preset
 /// `paper-varying-current-noisy`, every channel at its documented default), `velocity-noise` (only
 /// the ground-velocity and yaw-rate channels noisy, position and heading perfect at 10 Hz: isolates
-/// the signal the paper's claim is about), `noisy-kalman` (the same sensors as `noisy`, the position
-/// handed on by the navigation filter, `[sensors] navigation = "kalman"`), `ideal` (the paper's
+/// the signal the paper's claim is about), `noisy-kalman` (the same sensors as `noisy`, the pose
+/// handed on by the navigation filters, `[sensors] navigation = "kalman"`), `ideal` (the paper's
 /// setting).
 pub const CONDITIONS: [&str; 4] = ["noisy", "velocity-noise", "noisy-kalman", "ideal"];
 

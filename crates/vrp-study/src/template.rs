@@ -254,7 +254,7 @@ pub const FIELDS: &[Field] = &[
     // [sensors]
     f("sensors", "Sensor models between the plant and the guidance system (docs/sensors.md); default ideal."),
     f("sensors.enabled", "false (default): ideal sensors, the true pose and velocity at every guidance instant. true: the four channels below."),
-    f("sensors.navigation", "The position handed on between fixes: \"hold\" (default: the newest fix, as in the paper's loop) | \"kalman\" (dead reckoning on the DVL and heading, each fix blended in at the time it was taken; docs/sensors.md)."),
+    f("sensors.navigation", "The pose handed on: \"hold\" (default: the newest fix and compass reading, as in the paper's loop) | \"kalman\" (navigation filters: dead reckoning on the DVL between fixes, each fix blended in at the time it was taken; the gyro integrated, the compass blended in; docs/sensors.md)."),
     f("sensors.position", "Position fixes x, y (GNSS / USBL class)."),
     f("sensors.position.period", "Sample period (s), a whole multiple of rates.plant_dt, <= 100. Default 1."),
     f("sensors.position.sigma", "Noise standard deviation per axis (m), in [0, 100]. Default 0.7."),

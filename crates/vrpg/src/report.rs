@@ -594,8 +594,8 @@ fn noise_blocks(n: &NoiseComparison) -> Vec<Block> {
              (preset `paper-varying-current-noisy`: 1 Hz position σ = 0.7 m, 10 Hz heading, DVL and rate gyro; \
              `docs/sensors.md`); the same with only the DVL and rate gyro noisy (`velocity-noise`: position and heading \
              perfect at 10 Hz, which isolates the signal the claim is about); the realistic sensors again with the \
-             position handed on by the navigation filter (`noisy-kalman`: `[sensors] navigation = \"kalman\"`, dead \
-             reckoning on the DVL and heading between fixes, `docs/sensors.md`); and with ideal sensors. Sensor seed {}, {} s. `LNMPC + measured β` \
+             pose handed on by the navigation filters (`noisy-kalman`: `[sensors] navigation = \"kalman\"`, dead \
+             reckoning on the DVL between fixes and a gyro-aided heading, `docs/sensors.md`); and with ideal sensors. Sensor seed {}, {} s. `LNMPC + measured β` \
              feeds back β̂ = atan2(v, u) of the measured ground velocity with no filter (`--observer measured`); both it \
              and `LNMPC + AEKF` hold β̂ as an angle (`sideslip_prediction = \"angle\"`, the paper's model), while \
              `LNMPC (drift, default)` uses the measured ground sway and no β̂ (docs/solver.md, \"Sideslip as a drift\"). \
