@@ -18,7 +18,7 @@ use crate::observer::{Aekf, AekfSettings, MeasuredSideslip, SideslipObserver};
 use crate::path::{
     Circle, FilletedPolyline, Knots, Lemniscate, Path, StraightLine, WaypointSpline,
 };
-use crate::sensors::SensorConfig;
+use crate::sensors::{Navigation, SensorConfig};
 use crate::sim::{MissionEnd, MissionSettings, Rates, Simulation, SimulationParts};
 use crate::solver::LnmpcSettings;
 use crate::system::{GuidanceSystem, GuidanceSystemParts, SystemSettings};
@@ -1111,6 +1111,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("paper-constant-current", "paper Sect. 6.1 (i): circle R = 30 m, constant current 0.3 m/s toward 30 deg, 370 s"),
     ("paper-varying-current", "paper Sect. 6.1 (ii): circle R = 30 m, 0.3 m/s, direction 105 sin(0.1 t) - 75 deg (Eq. 78), 370 s"),
     ("paper-varying-current-noisy", "paper Sect. 6.1 (ii) with the documented realistic sensors ([sensors] enabled = true: 1 Hz GNSS-class position, 10 Hz gyrocompass, DVL, rate gyro; docs/sensors.md)"),
+    ("paper-varying-current-noisy-kalman", "paper-varying-current-noisy with the navigation filters ([sensors] navigation = \"kalman\": dead reckoning on the DVL between position fixes, gyro-aided heading; docs/sensors.md)"),
     ("survey-lawnmower", "lawn-mower survey: Otter, 9 straight legs (5 lanes of 100 m, 20 m apart) with 8 m fillets, constant current 0.15 m/s toward 45 deg, ends at the path end (<= 1500 s)"),
 ];
 
@@ -1157,11 +1158,15 @@ impl Scenario {
                 },
                 ..base
             }),
-            "paper-varying-current" | "paper-varying-current-noisy" => {
-                let noisy = name.ends_with("-noisy");
+            "paper-varying-current"
+            | "paper-varying-current-noisy"
+            | "paper-varying-current-noisy-kalman" => {
+                let noisy = name != "paper-varying-current";
+                let kalman = name.ends_with("-kalman");
+                let index = 1 + noisy as usize + kalman as usize;
                 Ok(Scenario {
                     name: name.into(),
-                    description: PRESETS[if noisy { 2 } else { 1 }].1.into(),
+                    description: PRESETS[index].1.into(),
                     current: CurrentConfig::Sinusoidal {
                         speed: 0.3,
                         amplitude_deg: 105.0,
@@ -1169,17 +1174,24 @@ impl Scenario {
                         bias_deg: -75.0,
                         phase_deg: 0.0,
                     },
-                    sensors: if noisy {
-                        SensorConfig::realistic()
-                    } else {
-                        SensorConfig::default()
+                    sensors: SensorConfig {
+                        navigation: if kalman {
+                            Navigation::Kalman
+                        } else {
+                            Navigation::Hold
+                        },
+                        ..if noisy {
+                            SensorConfig::realistic()
+                        } else {
+                            SensorConfig::default()
+                        }
                     },
                     ..base
                 })
             }
             "survey-lawnmower" => Ok(Scenario {
                 name: name.into(),
-                description: PRESETS[3].1.into(),
+                description: PRESETS[4].1.into(),
                 duration: 1500.0,
                 vehicle: VehicleConfig {
                     preset: "otter".into(),

@@ -31,7 +31,7 @@ use serde::Serialize;
 use vrp_guidance::math::ssa;
 use vrp_guidance::metrics::MetricsSettings;
 use vrp_guidance::scenario::Scenario;
-use vrp_guidance::sensors::{HeadingSensor, Navigation, PositionSensor};
+use vrp_guidance::sensors::{HeadingSensor, PositionSensor};
 use vrp_guidance::sim::Sample;
 
 /// Chatter and estimation errors are taken from this time on (s): after the initial transient
@@ -194,9 +194,9 @@ pub fn claim_verdict(aekf: &NoiseRow, measured: &NoiseRow) -> String {
 /// The sensor conditions of the comparison, in report order: `noisy` (the preset
 /// `paper-varying-current-noisy`, every channel at its documented default), `velocity-noise` (only
 /// the ground-velocity and yaw-rate channels noisy, position and heading perfect at 10 Hz: isolates
-/// the signal the paper's claim is about), `noisy-kalman` (the same sensors as `noisy`, the pose
-/// handed on by the navigation filters, `[sensors] navigation = "kalman"`), `ideal` (the paper's
-/// setting).
+/// the signal the paper's claim is about), `noisy-kalman` (the preset
+/// `paper-varying-current-noisy-kalman`: the same sensors as `noisy`, the pose handed on by the
+/// navigation filters, `[sensors] navigation = "kalman"`), `ideal` (the paper's setting).
 pub const CONDITIONS: [&str; 4] = ["noisy", "velocity-noise", "noisy-kalman", "ideal"];
 
 fn condition(name: &str) -> Result<Scenario> {
@@ -219,11 +219,7 @@ fn condition(name: &str) -> Result<Scenario> {
             };
             s
         }
-        "noisy-kalman" => {
-            let mut s = Scenario::preset("paper-varying-current-noisy").map_err(e)?;
-            s.sensors.navigation = Navigation::Kalman;
-            s
-        }
+        "noisy-kalman" => Scenario::preset("paper-varying-current-noisy-kalman").map_err(e)?,
         _ => Scenario::preset("paper-varying-current").map_err(e)?,
     })
 }
