@@ -856,14 +856,19 @@ impl PositionFilter {
     }
 
     /// Dead-reckon to time `t` (s), where the NED ground velocity is `velocity_ned = (v_N, v_E)`
-    /// (m/s; trapezoidal rule since the previous call).
-    fn propagate(&self, t: f64, velocity_ned: (f64, f64)) {
-        lock(&self.inner).propagate(t, [velocity_ned.0, velocity_ned.1]);
+    /// (m/s; trapezoidal rule since the previous call). `ValueError` for a value that is not
+    /// finite (the state is left as it was).
+    fn propagate(&self, t: f64, velocity_ned: (f64, f64)) -> PyResult<()> {
+        lock(&self.inner)
+            .propagate(t, [velocity_ned.0, velocity_ned.1])
+            .map_err(value_err)
     }
 
     /// Blend in the fix `z = (x, y)` (m, NED) taken at `t_fix` (s).
-    fn correct(&self, t_fix: f64, z: (f64, f64)) {
-        lock(&self.inner).correct(t_fix, [z.0, z.1]);
+    fn correct(&self, t_fix: f64, z: (f64, f64)) -> PyResult<()> {
+        lock(&self.inner)
+            .correct(t_fix, [z.0, z.1])
+            .map_err(value_err)
     }
 
     /// The estimate `(x, y)` (m) at the newest propagation time, `None` before the first fix.
@@ -934,15 +939,16 @@ impl HeadingFilter {
     }
 
     /// Integrate the gyro to time `t` (s), where it reads `rate` (rad/s).
-    fn propagate(&self, t: f64, rate: f64) {
-        lock(&self.inner).propagate(t, rate);
+    fn propagate(&self, t: f64, rate: f64) -> PyResult<()> {
+        lock(&self.inner).propagate(t, rate).map_err(value_err)
     }
 
     /// Blend in the compass heading `psi` (rad) read at time `t` (s).
-    fn correct(&self, t: f64, psi: f64) {
+    fn correct(&self, t: f64, psi: f64) -> PyResult<()> {
         let mut f = lock(&self.inner);
-        f.advance(t);
-        f.correct(t, psi);
+        f.advance(t)
+            .and_then(|()| f.correct(t, psi))
+            .map_err(value_err)
     }
 
     /// The heading estimate (rad, wrapped), `None` before the first compass reading.

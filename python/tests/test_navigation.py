@@ -83,6 +83,10 @@ def test_from_scenario_uses_the_sensor_channels_and_bad_values_name_the_field():
     # The first fix is the estimate, with the position channel's variance σ_p² = 0.7².
     assert f.estimate() == (1.0, 2.0)
     assert f.variance() == pytest.approx(0.49, rel=1e-15)
+    # A non-finite input is refused by name and leaves the estimate.
+    with pytest.raises(ValueError, match="navigation.velocity_ned"):
+        f.propagate(0.1, (float("nan"), 0.0))
+    assert f.estimate() == (1.0, 2.0)
     with pytest.raises(ValueError, match="navigation.velocity_period"):
         vg.PositionFilter(0.7, 0.01, 0.0, 0.0)
     with pytest.raises(ValueError, match="navigation.fix_sigma"):

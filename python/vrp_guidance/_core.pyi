@@ -131,7 +131,8 @@ class PositionFilter:
     def from_scenario(scenario: Scenario) -> PositionFilter:
         """The filter ``[sensors] navigation = "kalman"`` runs for the scenario's sensor channels."""
     def propagate(self, t: float, velocity_ned: Tuple[float, float]) -> None:
-        """Dead-reckon to ``t`` (s), where the NED ground velocity is ``velocity_ned`` (m/s)."""
+        """Dead-reckon to ``t`` (s), where the NED ground velocity is ``velocity_ned`` (m/s). ``ValueError``
+        for a value that is not finite (the state is left as it was)."""
     def correct(self, t_fix: float, z: Tuple[float, float]) -> None:
         """Blend in the fix ``z = (x, y)`` (m, NED) taken at ``t_fix`` (s)."""
     def estimate(self) -> Optional[Tuple[float, float]]:

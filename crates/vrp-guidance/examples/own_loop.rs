@@ -111,9 +111,9 @@ fn run(seconds: f64, filtered: bool) -> Run {
             if let Some(g) = dvl {
                 v_ned = body_to_ned(psi, g);
             }
-            nav.propagate(t, v_ned);
+            nav.propagate(t, v_ned).expect("finite velocity");
             if new_fix {
-                nav.correct(t, fix);
+                nav.correct(t, fix).expect("finite fix");
             }
             nav.estimate().expect("a fix at t = 0")
         } else {

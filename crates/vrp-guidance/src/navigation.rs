@@ -37,6 +37,18 @@ use crate::math::ssa;
 use crate::ConfigError;
 use std::collections::VecDeque;
 
+/// A filter input that is not finite is refused (the state is left as it was), naming it.
+fn require_finite(field: &str, values: &[f64]) -> Result<(), ConfigError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            field: format!("navigation.{field}"),
+            message: format!("not finite: {values:?}"),
+        })
+    }
+}
+
 /// Both filters' `navigation.heading_sigma` (rad), in [0, 2π].
 fn validate_heading_sigma(value: f64) -> Result<(), ConfigError> {
     ConfigError::require_in_range_unit(
@@ -181,8 +193,11 @@ impl PositionFilter {
     /// older one over the interval instead is first order: on a turn of radius ρ at speed U it
     /// drifts by U²·Δt/(2ρ) per second towards the outside, 1.7 mm/s for Blucy on the paper's
     /// circle at 10 Hz, which the ≈ 200 s correction time of a 1 Hz, 0.7 m fix turns into a
-    /// decimetre of bias.) A `t` not after the newest propagation time moves nothing.
-    pub fn propagate(&mut self, t: f64, velocity_ned: [f64; 2]) {
+    /// decimetre of bias.) A `t` not after the newest propagation time moves nothing; a value that
+    /// is not finite is refused.
+    pub fn propagate(&mut self, t: f64, velocity_ned: [f64; 2]) -> Result<(), ConfigError> {
+        require_finite("t", &[t])?;
+        require_finite("velocity_ned", &velocity_ned)?;
         match self.now {
             None => self.start(t),
             Some(mut e) if t > e.t => {
@@ -201,12 +216,16 @@ impl PositionFilter {
             Some(_) => {}
         }
         self.velocity = velocity_ned;
+        Ok(())
     }
 
     /// Blend in the fix `z` (m, NED) taken at `t_fix` (s); the caller propagates first (a fix taken
     /// after the newest propagation time is compared with the estimate extrapolated to it). The first
-    /// fix (or the first after a reset) becomes the estimate, with variance σ_p².
-    pub fn correct(&mut self, t_fix: f64, z: [f64; 2]) {
+    /// fix (or the first after a reset) becomes the estimate, with variance σ_p². A value that is
+    /// not finite is refused.
+    pub fn correct(&mut self, t_fix: f64, z: [f64; 2]) -> Result<(), ConfigError> {
+        require_finite("t_fix", &[t_fix])?;
+        require_finite("z", &z)?;
         if self.now.is_none() {
             self.start(t_fix);
         }
@@ -237,6 +256,7 @@ impl PositionFilter {
         while self.history.len() > 1 && self.history[1].t <= at.t {
             self.history.pop_front();
         }
+        Ok(())
     }
 
     fn start(&mut self, t: f64) {
@@ -400,13 +420,16 @@ impl HeadingFilter {
     }
 
     /// [`HeadingFilter::propagate`] to `t` on the rate held since the last call.
-    pub fn advance(&mut self, t: f64) {
-        self.propagate(t, self.rate);
+    pub fn advance(&mut self, t: f64) -> Result<(), ConfigError> {
+        self.propagate(t, self.rate)
     }
 
     /// Integrate the gyro to time `t` (s), where it reads `rate` (rad/s): trapezoidal since the
-    /// previous call. A `t` not after the estimate's time moves nothing.
-    pub fn propagate(&mut self, t: f64, rate: f64) {
+    /// previous call. A `t` not after the estimate's time moves nothing; a value that is not
+    /// finite is refused.
+    pub fn propagate(&mut self, t: f64, rate: f64) -> Result<(), ConfigError> {
+        require_finite("t", &[t])?;
+        require_finite("rate", &[rate])?;
         if let Some((psi, b, t0)) = self.state {
             let dt = t - t0;
             if dt > 0.0 {
@@ -426,16 +449,20 @@ impl HeadingFilter {
             }
         }
         self.rate = rate;
+        Ok(())
     }
 
     /// Blend in the compass heading `psi_m` (rad) read at time `t` (s; the caller propagates to it
-    /// first). The first reading (or the first after a reset) becomes the estimate.
-    pub fn correct(&mut self, t: f64, psi_m: f64) {
+    /// first). The first reading (or the first after a reset) becomes the estimate. A value that
+    /// is not finite is refused.
+    pub fn correct(&mut self, t: f64, psi_m: f64) -> Result<(), ConfigError> {
+        require_finite("t", &[t])?;
+        require_finite("psi", &[psi_m])?;
         let r = self.params.heading_sigma.powi(2);
         let Some((psi, b, t0)) = self.state else {
             self.state = Some((ssa(psi_m), 0.0, t));
             self.p = [[r, 0.0], [0.0, self.params.initial_bias_sigma.powi(2)]];
-            return;
+            return Ok(());
         };
         let [[a, c], [_, d]] = self.p;
         let s = a + r;
@@ -447,6 +474,7 @@ impl HeadingFilter {
             [(1.0 - k0) * a, (1.0 - k0) * c],
             [(1.0 - k0) * c, d - k1 * c],
         ];
+        Ok(())
     }
 }
 
@@ -472,9 +500,9 @@ mod tests {
         let mut f = PositionFilter::new(params(0.5, 0.01), 8).unwrap();
         for k in 0..=200u32 {
             let t = 0.1 * k as f64;
-            f.propagate(t, v);
+            f.propagate(t, v).unwrap();
             if k.is_multiple_of(10) {
-                f.correct(t, [1.0 + v[0] * t, 2.0 + v[1] * t]);
+                f.correct(t, [1.0 + v[0] * t, 2.0 + v[1] * t]).unwrap();
             }
             let p = f.estimate().unwrap();
             assert!(
@@ -502,7 +530,7 @@ mod tests {
         let mut f = PositionFilter::new(p, 4).unwrap();
         for k in 0..=50_000u32 {
             let t = 0.1 * k as f64;
-            f.propagate(t, [0.0; 2]);
+            f.propagate(t, [0.0; 2]).unwrap();
             if k.is_multiple_of(10) {
                 if k > 40_000 {
                     let before = f.variance().unwrap();
@@ -511,7 +539,7 @@ mod tests {
                         "{before} vs {p_minus}"
                     );
                 }
-                f.correct(t, [0.0; 2]);
+                f.correct(t, [0.0; 2]).unwrap();
                 if k > 40_000 {
                     let after = f.variance().unwrap();
                     assert!(
@@ -535,10 +563,10 @@ mod tests {
             let mut out = Vec::new();
             for k in 0..600usize {
                 let t = 0.1 * k as f64;
-                f.propagate(t, v(t));
+                f.propagate(t, v(t)).unwrap();
                 if k >= late && (k - late).is_multiple_of(10) && (k - late) / 10 < fixes.len() {
                     let kf = k - late;
-                    f.correct(0.1 * kf as f64, fixes[kf / 10]);
+                    f.correct(0.1 * kf as f64, fixes[kf / 10]).unwrap();
                 }
                 out.push(f.estimate());
             }
@@ -575,12 +603,13 @@ mod tests {
             let mut vel = [0.0; 2];
             for k in 0..=300u32 {
                 let t = 0.1 * k as f64;
-                f.propagate(t, vel);
+                f.propagate(t, vel).unwrap();
                 if k.is_multiple_of(10) {
                     f.correct(
                         t,
                         [truth[0] + 0.7 * rng.normal(), truth[1] + 0.7 * rng.normal()],
-                    );
+                    )
+                    .unwrap();
                 }
                 // Velocity measured as the true one plus white noise of intensity q: the truth
                 // moves by the measured velocity minus the noise (so the estimate's error is the
@@ -606,11 +635,35 @@ mod tests {
     #[test]
     fn exact_fixes_and_no_noise_give_the_fix() {
         let mut f = PositionFilter::new(params(0.0, 0.0), 2).unwrap();
-        f.propagate(0.0, [1.0, 0.0]);
-        f.correct(0.0, [5.0, 5.0]);
-        f.propagate(0.5, [1.0, 0.0]);
-        f.correct(0.5, [9.0, 9.0]);
+        f.propagate(0.0, [1.0, 0.0]).unwrap();
+        f.correct(0.0, [5.0, 5.0]).unwrap();
+        f.propagate(0.5, [1.0, 0.0]).unwrap();
+        f.correct(0.5, [9.0, 9.0]).unwrap();
         assert_eq!(f.estimate(), Some([9.0, 9.0]));
+    }
+
+    #[test]
+    fn non_finite_inputs_are_refused_and_leave_the_state() {
+        let mut f = PositionFilter::new(params(0.7, 0.01), 4).unwrap();
+        f.propagate(0.0, [1.0, 0.0]).unwrap();
+        f.correct(0.0, [2.0, 3.0]).unwrap();
+        let e = f.propagate(0.1, [f64::NAN, 0.0]).unwrap_err().to_string();
+        assert!(e.contains("navigation.velocity_ned"), "{e}");
+        assert!(f.correct(0.1, [f64::INFINITY, 0.0]).is_err());
+        assert_eq!(f.estimate(), Some([2.0, 3.0]));
+        let mut h = HeadingFilter::new(heading_params()).unwrap();
+        h.correct(0.0, 1.0).unwrap();
+        assert!(h
+            .propagate(0.1, f64::NAN)
+            .unwrap_err()
+            .to_string()
+            .contains("navigation.rate"));
+        assert!(h
+            .correct(0.1, f64::NAN)
+            .unwrap_err()
+            .to_string()
+            .contains("navigation.psi"));
+        assert_eq!(h.estimate(), Some(1.0));
     }
 
     #[test]
@@ -649,8 +702,10 @@ mod tests {
         let mut e = Vec::new();
         for k in 0..=(seconds * 10.0) as u32 {
             let t = 0.1 * k as f64;
-            f.propagate(t, r(t) + bias + p.rate_sigma * rng.normal());
-            f.correct(t, ssa(psi(t) + p.heading_sigma * rng.normal()));
+            f.propagate(t, r(t) + bias + p.rate_sigma * rng.normal())
+                .unwrap();
+            f.correct(t, ssa(psi(t) + p.heading_sigma * rng.normal()))
+                .unwrap();
             if t >= from {
                 e.push(ssa(f.estimate().unwrap() - psi(t)));
             }
@@ -702,8 +757,8 @@ mod tests {
         for k in 0..2000u32 {
             let t = 0.1 * k as f64;
             // 0.05 rad/s through ±π twice.
-            f.propagate(t, 0.05);
-            f.correct(t, ssa(3.0 + 0.05 * t));
+            f.propagate(t, 0.05).unwrap();
+            f.correct(t, ssa(3.0 + 0.05 * t)).unwrap();
             assert!(
                 ssa(f.estimate().unwrap() - (3.0 + 0.05 * t)).abs() < 1e-12,
                 "t = {t}"

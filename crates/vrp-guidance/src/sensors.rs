@@ -352,6 +352,58 @@ impl SensorSuite {
         self.yaw_rate.sample(step, t, [nu[2], 0.0], 1);
     }
 
+    /// The navigation filters' step at the guidance instant `t` (s), after the channels delivered:
+    /// nothing without [`Navigation::Kalman`].
+    fn navigate(&mut self, t: f64) -> Result<(), ConfigError> {
+        let Some((pf, hf)) = self.navigation.as_mut() else {
+            return Ok(());
+        };
+        // Heading: the gyro integrated and the compass blended in, each at its sample's time
+        // (the earlier first); without a gyro the compass reading is handed on as it is.
+        let rate = self.yaw_rate.newest.filter(|_| self.yaw_rate.fresh);
+        let compass = self.heading.newest.filter(|_| self.heading.fresh);
+        let gyro_first = rate.filter(|r| compass.is_none_or(|c| r.t <= c.t));
+        if let Some(r) = gyro_first {
+            hf.propagate(r.t, r.value[0])?;
+        }
+        if let Some(c) = compass {
+            if self.yaw_rate.newest.is_none() {
+                hf.reset();
+            }
+            hf.advance(c.t)?;
+            hf.correct(c.t, c.value[0])?;
+        }
+        if let Some(r) = rate.filter(|_| gyro_first.is_none()) {
+            hf.propagate(r.t, r.value[0])?;
+        }
+        // Position: dead reckoning on the velocity samples' own times (a DVL sample is
+        // `latency` old when it arrives), rotated by the compass heading at that time (taken
+        // back from the newest one on the newest yaw rate) — the raw compass, not the filtered
+        // heading: its error is white, so dead reckoning averages it out, while the filtered
+        // heading's smaller error is correlated over the filter's time constant and would be
+        // integrated into a drift. The estimate handed on is extrapolated to `t`.
+        let v_ned = match (self.velocity.newest, self.heading.newest) {
+            (Some(v), Some(h)) => {
+                let r = self.yaw_rate.newest.map_or(0.0, |r| r.value[0]);
+                Some((v.t, body_to_ned(h.value[0] - r * (h.t - v.t), v.value)))
+            }
+            _ => None,
+        };
+        match v_ned {
+            Some((t_v, v)) => pf.propagate(t_v, v)?,
+            None => pf.propagate(t, [0.0; 2])?,
+        }
+        if let (true, Some(p)) = (self.position.fresh, self.position.newest) {
+            if v_ned.is_none() {
+                // Nothing to dead-reckon on yet: the fix itself is the estimate.
+                pf.reset();
+                pf.propagate(t, [0.0; 2])?;
+            }
+            pf.correct(p.t, p.value)?;
+        }
+        Ok(())
+    }
+
     /// What the guidance system gets at plant step `step` (time `t`, s): a measurement, or `None`
     /// when it should hold (module docs).
     pub fn measure(&mut self, step: u64, t: f64) -> Option<Measurement> {
@@ -363,55 +415,9 @@ impl SensorSuite {
         ] {
             c.deliver(step);
         }
-        if let Some((pf, hf)) = self.navigation.as_mut() {
-            // Heading: the gyro integrated and the compass blended in, each at its sample's time
-            // (the earlier first); without a gyro the compass reading is handed on as it is.
-            let rate = self.yaw_rate.newest.filter(|_| self.yaw_rate.fresh);
-            let compass = self.heading.newest.filter(|_| self.heading.fresh);
-            let by_gyro = |hf: &mut HeadingFilter| {
-                if let Some(r) = rate {
-                    hf.propagate(r.t, r.value[0]);
-                }
-            };
-            if rate.is_some_and(|r| compass.is_none_or(|c| r.t <= c.t)) {
-                by_gyro(hf);
-            }
-            if let Some(c) = compass {
-                if self.yaw_rate.newest.is_none() {
-                    hf.reset();
-                }
-                hf.advance(c.t);
-                hf.correct(c.t, c.value[0]);
-            }
-            if rate.is_some_and(|r| compass.is_some_and(|c| r.t > c.t)) {
-                by_gyro(hf);
-            }
-            // Position: dead reckoning on the velocity samples' own times (a DVL sample is
-            // `latency` old when it arrives), rotated by the compass heading at that time (taken
-            // back from the newest one on the newest yaw rate) — the raw compass, not the filtered
-            // heading: its error is white, so dead reckoning averages it out, while the filtered
-            // heading's smaller error is correlated over the filter's time constant and would be
-            // integrated into a drift. The estimate handed on is extrapolated to `t`.
-            let v_ned = match (self.velocity.newest, self.heading.newest) {
-                (Some(v), Some(h)) => {
-                    let r = self.yaw_rate.newest.map_or(0.0, |r| r.value[0]);
-                    Some((v.t, body_to_ned(h.value[0] - r * (h.t - v.t), v.value)))
-                }
-                _ => None,
-            };
-            match v_ned {
-                Some((t_v, v)) => pf.propagate(t_v, v),
-                None => pf.propagate(t, [0.0; 2]),
-            }
-            if let (true, Some(p)) = (self.position.fresh, self.position.newest) {
-                if v_ned.is_none() {
-                    // Nothing to dead-reckon on yet: the fix itself is the estimate.
-                    pf.reset();
-                    pf.propagate(t, [0.0; 2]);
-                }
-                pf.correct(p.t, p.value);
-            }
-        }
+        // A non-finite sample (only from a diverged plant, which the simulation reports itself) is
+        // refused by the filters, which keep their last estimate.
+        let _refused = self.navigate(t).is_err();
         let any =
             self.position.fresh || self.heading.fresh || self.velocity.fresh || self.yaw_rate.fresh;
         let (p, h) = (self.position.newest?, self.heading.newest?);
