@@ -1,13 +1,15 @@
-//! Navigation filter: the horizontal position by dead reckoning on the measured ground velocity,
-//! corrected by position fixes that may arrive late (a linear Kalman filter, the same on both axes).
+//! Navigation filters: [`PositionFilter`], the horizontal position by dead reckoning on the
+//! measured ground velocity, corrected by position fixes that may arrive late (a linear Kalman
+//! filter, the same on both axes); and [`HeadingFilter`], a rate gyro integrated and corrected by a
+//! compass, its bias estimated (its own docs have the model).
 //!
 //! A GNSS or USBL fix comes at ≈ 1 Hz with ≈ 1 m of noise; a DVL gives the ground velocity at
 //! 10 Hz with ≈ 1 cm/s. Handing the guidance law the newest fix unchanged (zero-order hold) makes
 //! its position input jump by the fix noise once a second; the law turns every jump into a command
 //! step. Integrating the DVL between fixes and blending each fix in with a Kalman gain is what a
 //! vehicle's navigation system does (Fossen 2021, *Handbook of Marine Craft Hydrodynamics and
-//! Motion Control*, 2nd ed., Ch. 13, "aided inertial navigation"; here without the inertial part:
-//! the DVL is the velocity source). `docs/sensors.md`, "Navigation filter", has the measured effect.
+//! Motion Control*, 2nd ed., the chapters on sensor fusion and aided navigation; here without the
+//! inertial part: the DVL is the velocity source). `docs/sensors.md`, "Navigation filter", has the measured effect.
 //!
 //! **Model** (per NED axis, p the position):
 //!
@@ -277,8 +279,9 @@ impl PositionFilter {
         self.history.push_back(e);
     }
 
-    /// Displacement and ∫ q dt at time `t`: linear between the delay line's entries (the
-    /// trapezoidal rule's displacement is linear in time within an interval), the oldest entry
+    /// Displacement and ∫ q dt at time `t`: linear between the delay line's entries (exact when
+    /// `t` is an entry's time, as for fixes taken at a propagation time; within an interval the
+    /// error is the velocity's change over it times a fraction of the interval), the oldest entry
     /// before it, extrapolated on the newest velocity after it.
     fn at(&self, t: f64) -> Entry {
         let newest = self.now.expect("started");
@@ -357,7 +360,7 @@ impl HeadingFilterParams {
 
 /// The heading by integrating a rate gyro, corrected by a compass, with the gyro's constant bias
 /// estimated (a two-state linear Kalman filter, the usual gyro-aided heading filter; Fossen 2021,
-/// Ch. 13):
+/// on sensor fusion):
 ///
 /// ```text
 /// prediction   ψ̇ = r_m − b + w,  ḃ = 0,   E[w²] = q δ(t),  q = σ_r² T_r   (trapezoidal on r_m,
