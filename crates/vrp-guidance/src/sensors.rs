@@ -73,13 +73,13 @@ impl ChannelModel {
     }
 }
 
-/// How the position handed to the guidance system is formed from the fixes.
+/// How the pose handed to the guidance system is formed from the position fixes and the compass.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum Navigation {
-    /// The newest fix, held until the next (zero-order hold; the paper's loop has no navigation
-    /// filter). The default.
+    /// The newest fix and compass reading, each held until the next (zero-order hold; the paper's
+    /// loop has no navigation filter). The default.
     #[default]
     Hold,
     /// Navigation filters: a [`PositionFilter`] (dead reckoning on the measured ground velocity
@@ -89,7 +89,7 @@ pub enum Navigation {
     Kalman,
 }
 
-/// The four channels of [`SensorSuite`], SI units, and how the position is formed from its fixes.
+/// The four channels of [`SensorSuite`], SI units, and how the pose is formed from them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorModels {
     /// `x`, `y` (m).
@@ -100,7 +100,7 @@ pub struct SensorModels {
     pub velocity: ChannelModel,
     /// `r` (rad/s).
     pub yaw_rate: ChannelModel,
-    /// The position handed on: the newest fix, or a navigation filter's estimate.
+    /// The pose handed on: the newest readings, or the navigation filters' estimates.
     pub navigation: Navigation,
 }
 
