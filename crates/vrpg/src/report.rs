@@ -56,6 +56,45 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, s)
 }
 
+/// One table per current type: a row per sweep speed, a column per controller of `compared`, each
+/// cell `cell` of that run's metrics ("–" where the run is missing).
+fn sweep_tables(
+    study: &Study,
+    results: &[RunResult],
+    compared: &[usize],
+    cell: impl Fn(&RunMetrics) -> String,
+) -> Vec<Block> {
+    CurrentKind::ALL
+        .into_iter()
+        .map(|kind| {
+            let mut head = vec![format!("V_c (m/s), {}", kind.words())];
+            head.extend(compared.iter().map(|&c| study.controllers[c].label.clone()));
+            let cols: Vec<Vec<(f64, &RunMetrics)>> = compared
+                .iter()
+                .map(|&c| sweep(study, results, kind, c))
+                .collect();
+            let rows = study
+                .settings
+                .sweep_speeds
+                .iter()
+                .map(|&v| {
+                    let mut r = vec![format!("{v:.2}")];
+                    for col in &cols {
+                        r.push(
+                            col.iter()
+                                .find(|x| (x.0 - v).abs() < 1e-9)
+                                .map(|x| cell(x.1))
+                                .unwrap_or_else(|| "–".into()),
+                        );
+                    }
+                    r
+                })
+                .collect();
+            Block::Table(head, rows)
+        })
+        .collect()
+}
+
 fn build(
     study: &Study,
     results: &[RunResult],
@@ -268,69 +307,21 @@ fn build(
     let compared: Vec<usize> = (0..study.controllers.len())
         .filter(|&i| study.controllers[i].role.in_sweeps())
         .collect();
-    for kind in CurrentKind::ALL {
-        let mut head = vec![format!("V_c (m/s), {}", kind.words())];
-        head.extend(compared.iter().map(|&c| study.controllers[c].label.clone()));
-        let cols: Vec<Vec<(f64, &RunMetrics)>> = compared
-            .iter()
-            .map(|&c| sweep(study, results, kind, c))
-            .collect();
-        let rows = st
-            .sweep_speeds
-            .iter()
-            .map(|&v| {
-                let mut r = vec![format!("{v:.2}")];
-                for col in &cols {
-                    r.push(
-                        col.iter()
-                            .find(|x| (x.0 - v).abs() < 1e-9)
-                            .map(|x| {
-                                format!("{:.3} ({:.3} + {:.3})", x.1.iae(), x.1.iae_x, x.1.iae_y)
-                            })
-                            .unwrap_or_else(|| "–".into()),
-                    );
-                }
-                r
-            })
-            .collect();
-        b.push(Table(head, rows));
-    }
+    b.extend(sweep_tables(study, results, &compared, |m| {
+        format!("{:.3} ({:.3} + {:.3})", m.iae(), m.iae_x, m.iae_y)
+    }));
     b.push(H(
         2,
         "Robustness sweep: command smoothness (RMS Δτ_X in N; max |Δu_ref| in m/s; τ_X saturated after the transient in %)".into(),
     ));
-    for kind in CurrentKind::ALL {
-        let mut head = vec![format!("V_c (m/s), {}", kind.words())];
-        head.extend(compared.iter().map(|&c| study.controllers[c].label.clone()));
-        let cols: Vec<Vec<(f64, &RunMetrics)>> = compared
-            .iter()
-            .map(|&c| sweep(study, results, kind, c))
-            .collect();
-        let rows = st
-            .sweep_speeds
-            .iter()
-            .map(|&v| {
-                let mut r = vec![format!("{v:.2}")];
-                for col in &cols {
-                    r.push(
-                        col.iter()
-                            .find(|x| (x.0 - v).abs() < 1e-9)
-                            .map(|x| {
-                                format!(
-                                    "{:.3} ({:.3}; {:.1} %)",
-                                    x.1.chatter_rms_dtau_x,
-                                    x.1.chatter_max_du_ref,
-                                    100.0 * x.1.sat_fraction_surge_after_transient
-                                )
-                            })
-                            .unwrap_or_else(|| "–".into()),
-                    );
-                }
-                r
-            })
-            .collect();
-        b.push(Table(head, rows));
-    }
+    b.extend(sweep_tables(study, results, &compared, |m| {
+        format!(
+            "{:.3} ({:.3}; {:.1} %)",
+            m.chatter_rms_dtau_x,
+            m.chatter_max_du_ref,
+            100.0 * m.sat_fraction_surge_after_transient
+        )
+    }));
 
     if st.mc_count > 0 {
         b.push(H(2, "Model-uncertainty Monte Carlo".into()));
